@@ -1,0 +1,11 @@
+# The teacher of the paper: PPO with the 81-D privileged observation (orca-lerobot train-teacher).
+# Departures from the paper's values and why: orca_lerobot/teacher/config.py.
+actor: teacher
+run_dir: runs/teacher
+sim:
+  num_envs: 256
+  cube_size_mm: 55
+  nthread: 1
+  seed: 0
+checkpoint_minutes: 3.0
+eval_interval: 50

@@ -1,0 +1,3 @@
+"""LeRobot plugin entry: lerobot imports this module by its distribution's name and every
+``--robot.type``, ``--teleop.type``, ``--policy.type`` and ``--env.type`` of the ORCA project
+registers itself here."""

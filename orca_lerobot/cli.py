@@ -1,0 +1,78 @@
+"""``orca-lerobot``: one command, a subcommand per stage of the pipeline.
+
+Each subcommand takes a draccus config (``--config FILE`` plus ``--key.sub=value`` overrides),
+the way LeRobot's own CLIs do, and imports its stage lazily so that ``--help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def _parse(config_class, config: str | None, overrides: list[str]):
+    import draccus
+
+    if config is not None and not Path(config).is_file():
+        raise SystemExit(f"config file not found: {config}")
+    return draccus.parse(config_class=config_class, config_path=config, args=overrides)
+
+
+def cmd_train_teacher(args: argparse.Namespace, rest: list[str]) -> None:
+    from orca_lerobot.teacher.config import TrainConfig
+    from orca_lerobot.teacher.train import train
+
+    cfg = _parse(TrainConfig, args.config, rest)
+    out = train(cfg, resume=args.resume)
+    print(f"run: {out}  (TensorBoard: tensorboard --logdir {out / 'tensorboard'})")
+
+
+def cmd_evaluate(args: argparse.Namespace, rest: list[str]) -> None:
+    from orca_lerobot.eval.evaluate import evaluate_policy
+
+    result = evaluate_policy(
+        args.policy,
+        cube_size_mm=args.cube,
+        trials=args.trials,
+        seconds=args.seconds,
+        seed=args.seed,
+        speed=args.speed * (1 if args.direction == "+z" else -1),
+        progress=not args.no_progress,
+    )
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
+    print(json.dumps(result))
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="orca-lerobot", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("train-teacher", help="PPO teacher or baseline (rsl_rl), resumable")
+    p.add_argument("--config", help="draccus YAML, e.g. configs/teacher.yaml")
+    p.add_argument("--resume", action="store_true", help="continue the run in run_dir from its checkpoint")
+    p.set_defaults(func=cmd_train_teacher)
+
+    p = sub.add_parser("evaluate", help="the paper's protocol: RPM, RA, DFSR, DC (mean ± std)")
+    p.add_argument("--policy", required=True, help="a policy folder (PPO or LeRobot pretrained_model)")
+    p.add_argument("--cube", type=int, default=55, choices=(45, 55, 65))
+    p.add_argument("--trials", type=int, default=3)
+    p.add_argument("--seconds", type=float, default=60.0)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--speed", type=float, default=1.5, help="|omega*| in rad/s")
+    p.add_argument("--direction", choices=("+z", "-z"), default="+z")
+    p.add_argument("--json", help="also write the result here")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=cmd_evaluate)
+
+    args, rest = parser.parse_known_args(argv)
+    if rest and args.command not in {"train-teacher"}:
+        parser.error(f"unrecognized arguments: {' '.join(rest)}")
+    args.func(args, rest)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

@@ -1,0 +1,71 @@
+"""The paper's evaluation protocol in batched simulation: trials x seconds at a fixed command.
+
+Each trial is one environment of a batch in trial mode (a drop re-places the cube and the trial
+goes on), with domain randomization and sensor models on, seeded ``seed + trial``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Protocol
+
+import numpy as np
+import torch
+from tensordict import TensorDict
+from tqdm import tqdm
+
+from orca_lerobot.eval.metrics import mean_std
+from orca_lerobot.sim.batch import SimConfig
+from orca_lerobot.sim.task import CommandConfig
+
+
+class BatchPolicy(Protocol):
+    actor: str  # which observation groups it reads (ACTOR_GROUPS key, or "pt")
+
+    def reset(self, ids: np.ndarray | None = None) -> None: ...
+
+    def act(self, groups: TensorDict, raw: dict[str, np.ndarray]) -> np.ndarray: ...
+
+
+def trial_sim_config(
+    cube_size_mm: int,
+    trials: int,
+    seconds: float,
+    seed: int,
+    speed: float,
+    nthread: int = 0,
+    base: SimConfig | None = None,
+) -> SimConfig:
+    base = base or SimConfig()
+    task = dataclasses.replace(
+        base.task, episode_seconds=seconds, command=dataclasses.replace(CommandConfig(), fixed_speed=speed)
+    )
+    return dataclasses.replace(
+        base, num_envs=trials, cube_size_mm=cube_size_mm, seed=seed, trial_mode=True, nthread=nthread, task=task
+    )
+
+
+def run_trials(policy: BatchPolicy, cfg: SimConfig, progress: bool = False) -> dict:
+    """Run one trial per env for the task's episode length; per-trial metrics and mean +- std."""
+    from orca_lerobot.teacher.vecenv import OrcaVecEnv
+
+    env = OrcaVecEnv(cfg, actor=policy.actor if policy.actor != "pt" else "teacher")
+    policy.reset()
+    steps = env.sim.max_steps
+    groups = env.get_observations()
+    for _ in tqdm(range(steps), desc="evaluate", unit="step", disable=not progress, leave=False):
+        action = policy.act(groups, env._obs)
+        groups, _, _, _ = env.step(torch.as_tensor(action))
+    per_trial = env.sim.metrics.summary()
+    out = {"per_trial": {k: v.round(4).tolist() for k, v in per_trial.items()}}
+    for k, v in per_trial.items():
+        m, s = mean_std(v)
+        out[k] = {"mean": m, "std": s}
+    return out
+
+
+def format_metrics(result: dict) -> str:
+    def f(k: str, unit: str = "") -> str:
+        return f"{result[k]['mean']:.2f} ± {result[k]['std']:.2f}{unit}"
+
+    return f"RPM {f('rpm')} | RA {f('ra', '%')} | DFSR {f('dfsr', '%')} | DC {f('dc')}"

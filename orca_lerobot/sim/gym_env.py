@@ -1,0 +1,76 @@
+"""One cube-rotation env with the gymnasium API: N = 1 of ``CubeRotationBatch``, not a copy.
+
+Observation keys are the dataset schema's without the ``observation.`` prefix (LeRobot's
+``preprocess_observation`` adds it back), so a policy trained on the datasets runs here as is.
+Actions are the 17 joint targets in radians, as the dataset's ``action`` and the robot's.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from orca_lerobot import hand
+from orca_lerobot.sim.batch import CubeRotationBatch, SimConfig
+
+STUDENT_KEYS = ("joint_pos", "joint_vel", "motor_pos", "motor_vel", "prev_action", "prev_command", "goal")
+PRIVILEGED_KEYS = ("object_pos", "object_quat", "joint_pos_clean", "joint_vel_clean")
+KEY_DIMS = {
+    **{k: hand.NUM_JOINTS for k in STUDENT_KEYS if k != "goal"},
+    "goal": 6,
+    "object_pos": 3,
+    "object_quat": 4,
+    "joint_pos_clean": hand.NUM_JOINTS,
+    "joint_vel_clean": hand.NUM_JOINTS,
+}
+
+
+class OrcaCubeRotationEnv(gym.Env):
+    metadata = {"render_modes": [], "render_fps": 20}
+
+    def __init__(self, cfg: SimConfig | None = None, include_privileged: bool = False, **overrides):
+        cfg = dataclasses.replace(cfg or SimConfig(), num_envs=1, auto_reset=False, **overrides)
+        self.cfg = cfg
+        self.include_privileged = include_privileged
+        self._batch: CubeRotationBatch | None = None
+        keys = STUDENT_KEYS + (PRIVILEGED_KEYS if include_privileged else ())
+        self.observation_space = spaces.Dict(
+            {k: spaces.Box(-np.inf, np.inf, (KEY_DIMS[k],), dtype=np.float32) for k in keys}
+        )
+        self.action_space = spaces.Box(hand.ROM_LOW.astype(np.float32), hand.ROM_HIGH.astype(np.float32))
+
+    @property
+    def batch(self) -> CubeRotationBatch:
+        if self._batch is None:
+            raise RuntimeError("call reset() before step()")
+        return self._batch
+
+    def _obs(self, raw: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        return {k: raw[k][0].astype(np.float32) for k in self.observation_space.spaces}
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        if self._batch is None or seed is not None:
+            s = self.cfg.seed if seed is None else seed
+            self._batch = CubeRotationBatch(dataclasses.replace(self.cfg, seed=s), seeds=[s])
+        else:
+            self._batch.reset_all()
+        return self._obs(self._batch.observations()), {}
+
+    def step(self, action: np.ndarray):
+        a = hand.joint_to_action(np.asarray(action, dtype=float).reshape(1, hand.NUM_JOINTS))
+        raw, reward, terminated, truncated, info = self.batch.step(a)
+        # NaN (RA before any turn) is reported as None, so infos compare and serialize
+        m = {k: (float(v[0]) if np.isfinite(v[0]) else None) for k, v in self.batch.metrics.summary().items()}
+        drop = bool(info["drop"][0])
+        out = {
+            "reward_terms": {k: float(v[0]) for k, v in info["reward_terms"].items()},
+            "drop": drop,
+            "metrics": m,
+            # success: no drop so far, and the cube has turned in the commanded direction
+            "is_success": m["dc"] == 0 and not drop and (m["rpm"] or 0.0) > 0,
+        }
+        return self._obs(raw), float(reward[0]), bool(terminated[0]), bool(truncated[0]), out

@@ -1,0 +1,157 @@
+"""Continuous cube rotation about z: the paper's task, written once over arrays of N envs.
+
+Goal command (6-D): c = [omega*, p*], the commanded cube angular velocity (0, 0, +-m) in rad/s
+(world frame) and the target cube position (world frame, metres).  The paper says the command is
+6-D but not what its last three numbers are; a position target is what its r_pos term tracks, so
+that is what they hold here.
+
+Reward (the paper's seven terms and weights, each logged by name) is summed and multiplied by
+the control period, as Isaac Lab's reward manager does, so returns stay O(100).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from orca_lerobot import hand
+from orca_lerobot.sim.model import CONTROL_DT
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    w_pos: float = 10.0
+    sigma_pos: float = 0.02  # m
+    w_mag: float = 30.0
+    sigma_mag: float = 0.5  # rad/s (not given by the paper)
+    w_dir: float = 60.0
+    dir_min_speed: float = 0.1  # rad/s: below this |omega| the cosine is scaled down, so noise earns nothing
+    w_smooth: float = -1.0  # angular acceleration, (rad/s per control step)^2
+    w_vel: float = -1e-5
+    w_act: float = -2e-4
+    w_rate: float = -0.075
+
+
+REWARD_TERMS = ("pos", "mag", "dir", "smooth", "vel", "act", "rate")
+
+
+@dataclass(frozen=True)
+class CommandConfig:
+    speed_range: tuple[float, float] = (0.5, 1.5)  # |omega*| sampled per episode, rad/s
+    random_sign: bool = True
+    fixed_speed: float | None = None  # evaluation: a fixed signed speed about +z
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    episode_seconds: float = 32.0
+    ema_alpha: float = 0.8  # a_applied = alpha * a + (1 - alpha) * a_applied_prev (value ours)
+    lock_wrist: bool = True  # the paper holds the wrist at zero on the real hand
+    target_xy: tuple[float, float] = (-0.01, 0.015)  # free palm centre, clear of the thumb base (m)
+    drop_below: float = 0.0  # cube centre below the palm surface + this (m) is a drop
+    drop_radius: float = 0.08  # cube centre farther than this from the target in xy (m) is a drop
+    home_pose_deg: dict[str, float] = field(
+        default_factory=lambda: {
+            "wrist": 0,
+            "thumb_abd": 20,
+            "thumb_mcp": -30,
+            "thumb_pip": 20,
+            "thumb_dip": 20,
+            "index_abd": 0,
+            "middle_abd": 0,
+            "ring_abd": 0,
+            "pinky_abd": 0,
+            "index_mcp": 30,
+            "middle_mcp": 30,
+            "ring_mcp": 30,
+            "pinky_mcp": 30,
+            "index_pip": 30,
+            "middle_pip": 30,
+            "ring_pip": 30,
+            "pinky_pip": 30,
+        }
+    )
+    reward: RewardConfig = RewardConfig()
+    command: CommandConfig = CommandConfig()
+
+    @property
+    def max_episode_steps(self) -> int:
+        return int(round(self.episode_seconds / CONTROL_DT))
+
+    def home_pose(self) -> np.ndarray:
+        return hand.clamp_to_rom(np.deg2rad([self.home_pose_deg[n] for n in hand.JOINT_NAMES]))
+
+
+def sample_command(cfg: CommandConfig, rng: np.random.Generator) -> float:
+    """Signed commanded speed about +z for one episode."""
+    if cfg.fixed_speed is not None:
+        return float(cfg.fixed_speed)
+    m = rng.uniform(*cfg.speed_range)
+    return float(m * (rng.choice([-1.0, 1.0]) if cfg.random_sign else 1.0))
+
+
+def goal_command(speed: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """(N,) signed speeds and a (3,) target to the (N, 6) goal command [omega*, p*]."""
+    n = len(speed)
+    c = np.zeros((n, 6))
+    c[:, 2] = speed
+    c[:, 3:] = target
+    return c
+
+
+def ema(action_applied_prev: np.ndarray, action: np.ndarray, alpha: float) -> np.ndarray:
+    return alpha * action + (1.0 - alpha) * action_applied_prev
+
+
+def reward_terms(
+    cfg: RewardConfig,
+    cube_pos: np.ndarray,
+    target: np.ndarray,
+    omega: np.ndarray,
+    omega_prev: np.ndarray,
+    omega_cmd: np.ndarray,
+    qvel: np.ndarray,
+    action: np.ndarray,
+    action_prev: np.ndarray,
+) -> dict[str, np.ndarray]:
+    """The paper's seven terms, unscaled by dt; omega is measured at the control rate."""
+    dist = np.linalg.norm(cube_pos - target, axis=-1)
+    speed = np.linalg.norm(omega, axis=-1)
+    speed_cmd = np.linalg.norm(omega_cmd, axis=-1)
+    cos = np.sum(omega * omega_cmd, axis=-1) / (np.maximum(speed, cfg.dir_min_speed) * np.maximum(speed_cmd, 1e-6))
+    return {
+        "pos": cfg.w_pos * np.exp(-dist / cfg.sigma_pos),
+        "mag": cfg.w_mag * np.exp(-np.abs(speed - speed_cmd) / cfg.sigma_mag),
+        "dir": cfg.w_dir * cos,
+        "smooth": cfg.w_smooth * np.sum((omega - omega_prev) ** 2, axis=-1),
+        "vel": cfg.w_vel * np.sum(qvel**2, axis=-1),
+        "act": cfg.w_act * np.sum(action**2, axis=-1),
+        "rate": cfg.w_rate * np.sum((action - action_prev) ** 2, axis=-1),
+    }
+
+
+def target_position(cfg: TaskConfig, palm_top: float, cube_size_mm: int | None) -> np.ndarray:
+    """p*: the palm centre, the cube resting on the palm."""
+    half = 0.0 if cube_size_mm is None else cube_size_mm / 2000.0
+    return np.array([*cfg.target_xy, palm_top + half + 0.001])
+
+
+def dropped(cfg: TaskConfig, cube_pos: np.ndarray, target: np.ndarray, palm_top: float) -> np.ndarray:
+    off = np.linalg.norm(cube_pos[:, :2] - target[:2], axis=-1)
+    low = cube_pos[:, 2] < palm_top + cfg.drop_below
+    return low | (off > cfg.drop_radius) | ~np.isfinite(cube_pos).all(-1)
+
+
+# Observation groups, in the order of the paper's 81-D teacher vector.
+TEACHER_OBS = (
+    ("joint_pos", 17),  # normalized to [-1, 1] over the ROM
+    ("joint_vel", 17),
+    ("object_pos", 3),  # privileged
+    ("object_quat", 4),  # privileged, w >= 0
+    ("goal", 6),
+    ("prev_action", 17),
+    ("prev_command", 17),  # previous joint position command (after the EMA), normalized
+)
+TEACHER_OBS_DIM = sum(d for _, d in TEACHER_OBS)
+assert TEACHER_OBS_DIM == 81

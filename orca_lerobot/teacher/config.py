@@ -1,0 +1,53 @@
+"""draccus configs of PPO training (the teacher and the two PPO baselines).
+
+The paper trains 10,000 iterations of 8192 envs with lr 1e-4 on a GPU; these defaults are what
+fits two CPU cores, and each departure says why.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from orca_lerobot.sim.batch import SimConfig
+
+
+@dataclass
+class PPOConfig:
+    # 24 steps x 256 envs = 6,144 samples per iteration (paper: 8192 envs x 24 on a GPU):
+    # one core steps about 5k env steps/s, so an iteration stays near one second.
+    num_steps_per_env: int = 24
+    # rsl_rl default 5. Learning costs epochs x samples x network size on a CPU, whatever the
+    # mini-batch count: 3 epochs keep it <= 40% of wall time beside one core of stepping.
+    num_learning_epochs: int = 3
+    num_mini_batches: int = 4
+    # paper: 1e-4 fixed. With 30x fewer samples per iteration, the adaptive KL schedule starting
+    # higher reaches a rotating gait within the CPU budget.
+    learning_rate: float = 5e-4
+    schedule: str = "adaptive"
+    desired_kl: float = 0.01
+    gamma: float = 0.99
+    lam: float = 0.95
+    entropy_coef: float = 0.002  # 0.01 let the action std grow to 2.6 on this machine (FACTS.md)
+    clip_param: float = 0.2
+    value_loss_coef: float = 1.0
+    max_grad_norm: float = 1.0
+    init_std: float = 0.5  # actions live in [-1, 1]; 1.0 starts near bang-bang
+    actor_hidden_dims: list[int] = field(default_factory=lambda: [512, 512, 256, 128])  # the paper's
+    critic_hidden_dims: list[int] = field(default_factory=lambda: [256, 256, 128])  # free to choose: cheaper
+    activation: str = "elu"
+
+
+@dataclass
+class TrainConfig:
+    actor: str = "teacher"  # teacher | proprio | extero
+    run_dir: str = "runs/teacher"
+    sim: SimConfig = field(default_factory=lambda: SimConfig(num_envs=256, nthread=1))
+    ppo: PPOConfig = field(default_factory=PPOConfig)
+    max_iterations: int = 20000
+    wall_minutes: float | None = None  # stop this chunk after so many minutes (then --resume)
+    checkpoint_minutes: float = 3.0
+    eval_interval: int = 50  # iterations between deterministic evaluations (the learning curve)
+    eval_envs: int = 8
+    eval_seconds: float = 20.0
+    torch_threads: int = 1
+    quiet: bool = True  # one progress line per iteration instead of rsl_rl's block

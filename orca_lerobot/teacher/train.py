@@ -1,0 +1,259 @@
+"""PPO training with rsl_rl's ``OnPolicyRunner``, in resumable chunks on a CPU.
+
+The runner owns PPO, TensorBoard logging and the training loop; this module adds what a
+2-core budget needs: atomic checkpoints every few minutes with the RNG state (a SIGKILL loses at
+most one interval), ``--resume``, a wall-clock budget per chunk, a one-line progress report, a
+deterministic evaluation every few iterations, and the learning curve as CSV.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import dataclasses
+import io
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from rsl_rl.runners import OnPolicyRunner
+
+from orca_lerobot.eval.harness import format_metrics, run_trials, trial_sim_config
+from orca_lerobot.teacher.config import TrainConfig
+from orca_lerobot.teacher.policy import RslRlPolicy, actor_model_cfg, export_policy
+from orca_lerobot.teacher.vecenv import ACTOR_GROUPS, OrcaVecEnv
+
+CHECKPOINT = "checkpoint.pt"
+CURVE = "learning_curve.csv"
+CURVE_FIELDS = (
+    "iteration",
+    "wall_minutes",
+    "env_steps",
+    "steps_per_s",
+    "learn_fraction",
+    "mean_return",
+    "action_std",
+    "eval_rpm",
+    "eval_ra",
+    "eval_dfsr",
+    "eval_dc",
+)
+
+
+class BudgetExceeded(Exception):
+    """Raised from the logging hook to end a chunk when its wall-clock budget is spent."""
+
+
+def runner_cfg(cfg: TrainConfig) -> dict:
+    p = cfg.ppo
+    return {
+        "num_steps_per_env": p.num_steps_per_env,
+        "save_interval": 1,  # every iteration asks; TeacherRunner.save writes only when one is due
+        "obs_groups": {"actor": list(ACTOR_GROUPS[cfg.actor]), "critic": ["critic"]},
+        "actor": {"class_name": "MLPModel", **actor_model_cfg(p.actor_hidden_dims, p.activation, p.init_std)},
+        "critic": {
+            "class_name": "MLPModel",
+            "hidden_dims": list(p.critic_hidden_dims),
+            "activation": p.activation,
+            "obs_normalization": True,
+        },
+        "algorithm": {
+            "class_name": "PPO",
+            "num_learning_epochs": p.num_learning_epochs,
+            "num_mini_batches": p.num_mini_batches,
+            "clip_param": p.clip_param,
+            "gamma": p.gamma,
+            "lam": p.lam,
+            "value_loss_coef": p.value_loss_coef,
+            "entropy_coef": p.entropy_coef,
+            "learning_rate": p.learning_rate,
+            "max_grad_norm": p.max_grad_norm,
+            "schedule": p.schedule,
+            "desired_kl": p.desired_kl,
+        },
+        "logger": "tensorboard",
+        "multi_gpu": None,
+        "check_for_nan": True,
+    }
+
+
+class TeacherRunner(OnPolicyRunner):
+    def __init__(self, env: OrcaVecEnv, cfg: TrainConfig):
+        self.train_cfg = cfg
+        self.run_dir = Path(cfg.run_dir)
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        super().__init__(env, runner_cfg(cfg), log_dir=str(self.run_dir / "tensorboard"), device="cpu")
+        self.wall_before = 0.0  # minutes spent in earlier chunks
+        self.env_steps_before = 0
+        self.chunk_start = time.time()
+        self.last_save = time.time()
+        self.last_eval: dict | None = None
+        self.env_only_steps_per_s = float("nan")
+        self._wrap_logger()
+
+    # ------------------------------------------------------------------ time and logging
+    def wall_minutes(self) -> float:
+        return self.wall_before + (time.time() - self.chunk_start) / 60.0
+
+    def _wrap_logger(self) -> None:
+        original = self.logger.log
+
+        def log(**kw):
+            if self.train_cfg.quiet:
+                with contextlib.redirect_stdout(io.StringIO()):
+                    original(**kw)
+            else:
+                original(**kw)
+            self._after_iteration(kw["it"], kw["collect_time"], kw["learn_time"], float(kw["action_std"].mean()))
+
+        self.logger.log = log
+
+    def _after_iteration(self, it: int, collect: float, learn: float, std: float) -> None:
+        cfg = self.train_cfg
+        steps = cfg.ppo.num_steps_per_env * self.env.num_envs
+        ret = float(np.mean(self.logger.rewbuffer)) if len(self.logger.rewbuffer) else float("nan")
+        row = {
+            "iteration": it,
+            "wall_minutes": round(self.wall_minutes(), 3),
+            "env_steps": self.env_steps_before + self.logger.tot_timesteps,
+            "steps_per_s": round(steps / (collect + learn)),
+            "learn_fraction": round(learn / (collect + learn), 3),
+            "mean_return": round(ret, 2),
+            "action_std": round(std, 3),
+        }
+        if it % cfg.eval_interval == 0:
+            self.last_eval = self.evaluate()
+            for k in ("rpm", "ra", "dfsr", "dc"):
+                row[f"eval_{k}"] = round(self.last_eval[k]["mean"], 3)
+                self.logger.writer.add_scalar(f"Eval/{k}", self.last_eval[k]["mean"], it)
+            self._append_curve(row)
+        rpm = f" | eval {format_metrics(self.last_eval)}" if self.last_eval and it % cfg.eval_interval == 0 else ""
+        print(
+            f"[{cfg.actor}] it {it} | {row['wall_minutes']:.1f} min | {row['env_steps'] / 1e6:.2f}M steps | "
+            f"{row['steps_per_s']} steps/s (learn {100 * row['learn_fraction']:.0f}%) | return {ret:.1f} | "
+            f"std {std:.2f}{rpm}",
+            flush=True,
+        )
+        if cfg.wall_minutes is not None and (time.time() - self.chunk_start) / 60.0 >= cfg.wall_minutes:
+            self.save(force=True)
+            raise BudgetExceeded
+
+    def _append_curve(self, row: dict) -> None:
+        path = self.run_dir / CURVE
+        new = not path.exists()
+        with path.open("a", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=CURVE_FIELDS)
+            if new:
+                w.writeheader()
+            w.writerow({k: row.get(k, "") for k in CURVE_FIELDS})
+
+    def evaluate(self) -> dict:
+        """Deterministic actions at +1.5 rad/s, a short version of the paper's protocol."""
+        cfg = self.train_cfg
+        sim = trial_sim_config(
+            cfg.sim.cube_size_mm or 55, cfg.eval_envs, cfg.eval_seconds, seed=10_000, speed=1.5, nthread=1, base=cfg.sim
+        )
+        policy = RslRlPolicy(self.alg.get_policy(), cfg.actor)
+        try:
+            return run_trials(policy, sim)
+        finally:
+            self.alg.train_mode()
+
+    # ------------------------------------------------------------------ checkpoints
+    def save(self, path: str | None = None, infos: dict | None = None, force: bool = False) -> None:
+        """Atomic checkpoint (write beside, then rename) when one is due."""
+        due = (time.time() - self.last_save) / 60.0 >= self.train_cfg.checkpoint_minutes
+        if not (due or force):
+            return
+        state = self.alg.save()
+        state["iter"] = self.current_learning_iteration
+        state["infos"] = {
+            "wall_minutes": self.wall_minutes(),
+            "env_steps": self.env_steps_before + self.logger.tot_timesteps,
+            "torch_rng": torch.get_rng_state(),
+            "env_rngs": [r.bit_generator.state for r in self.env.sim.rngs],
+            "camera_rng": self.env.camera.rng.bit_generator.state,
+            "config": json.dumps(dataclasses.asdict(self.train_cfg), default=str),
+        }
+        final = self.run_dir / CHECKPOINT
+        tmp = final.with_suffix(".tmp")
+        torch.save(state, tmp)
+        os.replace(tmp, final)
+        self.last_save = time.time()
+
+    def resume(self) -> bool:
+        path = self.run_dir / CHECKPOINT
+        if not path.exists():
+            return False
+        state = torch.load(path, weights_only=False, map_location="cpu")
+        self.alg.load(state, None, strict=True)
+        self.current_learning_iteration = state["iter"] + 1
+        info = state["infos"]
+        self.wall_before = info["wall_minutes"]
+        self.env_steps_before = info["env_steps"]
+        torch.set_rng_state(info["torch_rng"])
+        for r, s in zip(self.env.sim.rngs, info["env_rngs"], strict=False):
+            r.bit_generator.state = s
+        self.env.camera.rng.bit_generator.state = info["camera_rng"]
+        self.env.sim.reset_all()
+        return True
+
+
+def measure_env_only(env: OrcaVecEnv, seconds: float = 3.0) -> float:
+    """Env steps/s with random actions, no learning: the baseline for the learning overhead."""
+    n, t0, steps = env.num_envs, time.perf_counter(), 0
+    rng = np.random.default_rng(0)
+    while time.perf_counter() - t0 < seconds:
+        env.sim.step(rng.uniform(-1, 1, (n, env.num_actions)))
+        steps += n
+    env.sim.reset_all()
+    return steps / (time.perf_counter() - t0)
+
+
+def train(cfg: TrainConfig, resume: bool = False) -> Path:
+    torch.set_num_threads(cfg.torch_threads)
+    torch.manual_seed(cfg.sim.seed)
+    env = OrcaVecEnv(cfg.sim, actor=cfg.actor)
+    runner = TeacherRunner(env, cfg)
+    run_dir = runner.run_dir
+    if resume and runner.resume():
+        print(f"resumed {run_dir / CHECKPOINT} at iteration {runner.current_learning_iteration}", flush=True)
+    elif (run_dir / CHECKPOINT).exists():
+        raise FileExistsError(f"{run_dir / CHECKPOINT} exists: pass --resume, or choose another run_dir")
+    env_only = measure_env_only(env)
+    (run_dir / "throughput.json").write_text(json.dumps({"env_only_steps_per_s": round(env_only)}) + "\n")
+    print(f"env-only throughput: {env_only:.0f} env steps/s (random actions, no learning)", flush=True)
+    remaining = cfg.max_iterations - runner.current_learning_iteration
+    if remaining > 0:
+        try:
+            runner.learn(num_learning_iterations=remaining)
+        except BudgetExceeded:
+            print(f"chunk budget of {cfg.wall_minutes} min spent; checkpoint saved, continue with --resume", flush=True)
+        else:
+            runner.save(force=True)
+    export(runner, run_dir / "policy")
+    return run_dir
+
+
+def export(runner: TeacherRunner, out: Path) -> Path:
+    cfg = runner.train_cfg
+    groups = runner.env.get_observations()
+    dims = {k: int(groups[k].shape[-1]) for k in ACTOR_GROUPS[cfg.actor]}
+    meta = {
+        "iteration": runner.current_learning_iteration,
+        "wall_minutes": round(runner.wall_minutes(), 2),
+        "env_steps": runner.env_steps_before + runner.logger.tot_timesteps,
+        "train_config": json.loads(json.dumps(dataclasses.asdict(cfg), default=str)),
+    }
+    p = cfg.ppo
+    return export_policy(
+        runner.alg.get_policy(),
+        cfg.actor,
+        dims,
+        actor_model_cfg(p.actor_hidden_dims, p.activation, p.init_std),
+        out,
+        meta,
+    )

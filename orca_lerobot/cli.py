@@ -29,6 +29,23 @@ def cmd_train_teacher(args: argparse.Namespace, rest: list[str]) -> None:
     print(f"run: {out}  (TensorBoard: tensorboard --logdir {out / 'tensorboard'})")
 
 
+def cmd_collect(args: argparse.Namespace, rest: list[str]) -> None:
+    from orca_lerobot.data.collect import CollectConfig, collect
+
+    result = collect(_parse(CollectConfig, args.config, rest))
+    print(json.dumps(result))
+    print(
+        f"dataset: {result['root']}  (train: lerobot-train --policy.type=pt --dataset.repo_id=... "
+        f"--dataset.root={result['root']})"
+    )
+
+
+def cmd_train_pt(args: argparse.Namespace, rest: list[str]) -> None:
+    from orca_lerobot.student.train import main as train_pt
+
+    train_pt(rest)
+
+
 def cmd_evaluate(args: argparse.Namespace, rest: list[str]) -> None:
     from orca_lerobot.eval.evaluate import evaluate_policy
 
@@ -47,6 +64,21 @@ def cmd_evaluate(args: argparse.Namespace, rest: list[str]) -> None:
     print(json.dumps(result))
 
 
+def cmd_ingest_mcap(args: argparse.Namespace, rest: list[str]) -> None:
+    from orca_lerobot.data.mcap_ingest import McapIngestConfig, McapIngestError, ingest_mcap
+    from orca_lerobot.data.writer import DatasetExistsError
+
+    cfg = _parse(McapIngestConfig, args.config, rest)
+    try:
+        out = ingest_mcap(args.bags, args.out, cfg, overwrite=args.overwrite)
+    except (McapIngestError, DatasetExistsError) as exc:
+        raise SystemExit(f"ingest-mcap: {exc}") from None
+    from orca_lerobot.data.writer import read_episode_info
+
+    episodes = read_episode_info(out)
+    print(json.dumps({"dataset": str(out), "episodes": len(episodes), "frames": sum(e["length"] for e in episodes)}))
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="orca-lerobot", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -55,6 +87,13 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--config", help="draccus YAML, e.g. configs/teacher.yaml")
     p.add_argument("--resume", action="store_true", help="continue the run in run_dir from its checkpoint")
     p.set_defaults(func=cmd_train_teacher)
+
+    p = sub.add_parser("train-pt", help="lerobot-train's config and step for pt, with a fast windowed loader")
+    p.set_defaults(func=cmd_train_pt)
+
+    p = sub.add_parser("collect", help="policy rollouts (teacher, student, DAgger mixture) -> LeRobot dataset")
+    p.add_argument("--config", help="draccus YAML, e.g. configs/collect_teacher.yaml")
+    p.set_defaults(func=cmd_collect)
 
     p = sub.add_parser("evaluate", help="the paper's protocol: RPM, RA, DFSR, DC (mean ± std)")
     p.add_argument("--policy", required=True, help="a policy folder (PPO or LeRobot pretrained_model)")
@@ -68,8 +107,15 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_evaluate)
 
+    p = sub.add_parser("ingest-mcap", help="ROS 2 MCAP bags of the real hand -> a LeRobot dataset (a bag an episode)")
+    p.add_argument("bags", nargs="+", metavar="BAG", help="ROS 2 .mcap files")
+    p.add_argument("--out", required=True, help="the dataset folder to write")
+    p.add_argument("--config", help="draccus YAML, e.g. configs/mcap_ingest.yaml; --key=value overrides it")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing dataset at --out")
+    p.set_defaults(func=cmd_ingest_mcap)
+
     args, rest = parser.parse_known_args(argv)
-    if rest and args.command not in {"train-teacher"}:
+    if rest and args.command not in {"train-teacher", "collect", "ingest-mcap", "train-pt"}:
         parser.error(f"unrecognized arguments: {' '.join(rest)}")
     args.func(args, rest)
 

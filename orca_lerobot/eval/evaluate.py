@@ -19,6 +19,10 @@ def load_policy(path: str | Path) -> BatchPolicy:
 
     if kind == POLICY_KIND:
         return RslRlPolicy.from_dir(path)
+    if kind == "pt":
+        from orca_lerobot.eval.lerobot_policy import LeRobotBatchPolicy
+
+        return LeRobotBatchPolicy.from_pretrained(path)
     raise ValueError(f"{cfg_file}: unknown policy type {kind!r}")
 
 
@@ -31,6 +35,9 @@ def evaluate_policy(
     speed: float = 1.5,
     progress: bool = True,
 ) -> dict:
+    import torch
+
+    torch.set_num_threads(1)  # batch-of-trials inference: one thread, the physics has the rest
     policy = load_policy(path)
     result = run_trials(policy, trial_sim_config(cube_size_mm, trials, seconds, seed, speed), progress=progress)
     result.update(

@@ -26,7 +26,10 @@ class RewardConfig:
     w_mag: float = 30.0
     sigma_mag: float = 0.5  # rad/s (not given by the paper)
     w_dir: float = 60.0
-    dir_min_speed: float = 0.1  # rad/s: below this |omega| the cosine is scaled down, so noise earns nothing
+    # cos(omega, omega*) is undefined at omega = 0 and a coin flip near it: below this speed the
+    # term is the projection omega . omega*/|omega*| / dir_min_speed, which meets the cosine here and
+    # gives PPO a gradient towards turning at all (the paper's cosine above it).
+    dir_min_speed: float = 1.0  # rad/s
     w_smooth: float = -1.0  # angular acceleration, (rad/s per control step)^2
     w_vel: float = -1e-5
     w_act: float = -2e-4
@@ -34,6 +37,7 @@ class RewardConfig:
 
 
 REWARD_TERMS = ("pos", "mag", "dir", "smooth", "vel", "act", "rate")
+PENALTY_TERMS = ("smooth", "vel", "act", "rate")  # what a training curriculum may ramp in
 
 
 @dataclass(frozen=True)

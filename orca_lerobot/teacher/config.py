@@ -49,5 +49,9 @@ class TrainConfig:
     eval_interval: int = 50  # iterations between deterministic evaluations (the learning curve)
     eval_envs: int = 8
     eval_seconds: float = 20.0
+    # The paper's regularizers at full weight from the start make "hold still" the first optimum
+    # (every touch of the cube costs angular-acceleration penalty): ramp them in linearly over
+    # this many iterations, as Isaac Lab's reward curricula do. 0 = full weight from the start.
+    penalty_ramp_iterations: int = 1000
     torch_threads: int = 1
     quiet: bool = True  # one progress line per iteration instead of rsl_rl's block

@@ -92,6 +92,7 @@ class TeacherRunner(OnPolicyRunner):
         self.last_save = time.time()
         self.last_eval: dict | None = None
         self.env_only_steps_per_s = float("nan")
+        self.env.sim.penalty_scale = 0.0 if cfg.penalty_ramp_iterations > 0 else 1.0
         self._wrap_logger()
 
     # ------------------------------------------------------------------ time and logging
@@ -113,6 +114,9 @@ class TeacherRunner(OnPolicyRunner):
 
     def _after_iteration(self, it: int, collect: float, learn: float, std: float) -> None:
         cfg = self.train_cfg
+        ramp = cfg.penalty_ramp_iterations
+        self.env.sim.penalty_scale = min(1.0, (it + 1) / ramp) if ramp > 0 else 1.0
+        self.logger.writer.add_scalar("Curriculum/penalty_scale", self.env.sim.penalty_scale, it)
         steps = cfg.ppo.num_steps_per_env * self.env.num_envs
         ret = float(np.mean(self.logger.rewbuffer)) if len(self.logger.rewbuffer) else float("nan")
         row = {

@@ -1,0 +1,34 @@
+# ROS 2 MCAP bags of the real hand -> LeRobot dataset (orca-lerobot ingest-mcap BAG ... --out DIR
+# --config configs/mcap_ingest.yaml).  Fields and why: orca_lerobot/data/mcap_ingest.py (McapIngestConfig).
+repo_id: orca/real_mcap
+topics:
+  # Placeholders: put the hand driver's topic names here (`ros2 bag info BAG` lists them).
+  joint_sensors: /orca_hand/joint_states # sensor_msgs/msg/JointState, the 16 finger joint encoders
+  motors: /orca_hand/motor_states # sensor_msgs/msg/JointState, all 17 joints from the motors
+  commands: /orca_hand/joint_commands # sensor_msgs/msg/JointState, the joint targets sent: `action`
+  cube_pose: null # geometry_msgs/msg/PoseStamped (e.g. mocap); set it to get the privileged object pose
+# Bag joint name -> project joint name (orca_lerobot/hand.py); names not listed are taken as they are,
+# so bags that already use `index_mcp` need no entry.
+joint_name_map:
+  right_wrist: wrist
+  right_index_abd: index_abd
+  right_middle_abd: middle_abd
+  right_pinky_abd: pinky_abd
+  right_ring_abd: ring_abd
+  right_thumb_abd: thumb_abd
+  right_index_mcp: index_mcp
+  right_middle_mcp: middle_mcp
+  right_pinky_mcp: pinky_mcp
+  right_ring_mcp: ring_mcp
+  right_thumb_mcp: thumb_mcp
+  right_index_pip: index_pip
+  right_middle_pip: middle_pip
+  right_pinky_pip: pinky_pip
+  right_ring_pip: ring_pip
+  right_thumb_pip: thumb_pip
+  right_thumb_dip: thumb_dip
+time_source: log # log: the recorder's clock, shared by all topics; header: each publisher's header.stamp
+max_gap_s: 0.25 # a topic silent for longer than this is refused
+speed: 1.5 # omega* about z in rad/s, signed: observation.goal and the task string
+target: [-0.01, 0.015, 0.052308] # p* in m: the simulation's target for the 55 mm cube
+episode_seconds: null # null: one episode per bag; a number splits bags into episodes of at most this long

@@ -1,0 +1,158 @@
+"""``orca-lerobot collect``: policy rollouts in the batched env, written as LeRobot datasets.
+
+Who drives (``actor``) and who labels (``labeler``, whose action is stored as ``action``) are
+separate, which is DAgger: the teacher acting and labelling is plain distillation data; a
+student acting with the teacher labelling is a DAgger round; ``beta`` mixes them per step (with
+probability beta the labeler's action is executed).  Each finished episode (a drop or the time
+limit) is written as it ends; the dataset stores the sensor readings (noise, bias, motor error)
+and the privileged truth, so one dataset trains students of either sensor source.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from orca_lerobot import hand
+from orca_lerobot.data import schema
+from orca_lerobot.data.writer import OrcaDatasetWriter
+from orca_lerobot.sim.batch import SimConfig
+
+
+@dataclass
+class CollectConfig:
+    actor: str = "policies/teacher"  # a policy folder (PPO or LeRobot pt)
+    labeler: str | None = None  # a PPO policy folder; default: the actor labels itself
+    beta: float = 0.0  # probability per step that the labeler's action is executed (DAgger mixture)
+    episodes: int = 16
+    repo_id: str = "local/orca_teacher_rollouts"
+    root: str = "outputs/datasets/orca_teacher_rollouts"
+    overwrite: bool = False
+    min_episode_steps: int = 20  # shorter episodes (an early drop) are not written
+    sim: SimConfig = field(default_factory=lambda: SimConfig(num_envs=64, nthread=0))
+    progress: bool = True
+    torch_threads: int = 1  # small-batch inference: one thread beats two fighting the physics threads
+
+
+class _Episodes:
+    """Each env's current episode in preallocated (steps, envs, dim) arrays, written at its end."""
+
+    def __init__(self, n: int, max_steps: int):
+        self.buf = {
+            k: np.zeros((max_steps + 1, n, *ft["shape"]), np.float32) for k, ft in schema.features(True).items()
+        }
+        self.length = np.zeros(n, dtype=int)
+        self.info: list[dict] = [{} for _ in range(n)]
+        self.envs = np.arange(n)
+
+    def start(self, i: int, info: dict) -> None:
+        self.length[i] = 0
+        self.info[i] = info
+
+    def add(self, frame: dict[str, np.ndarray]) -> None:
+        """One step of every env."""
+        for k, v in frame.items():
+            self.buf[k][self.length, self.envs] = v
+        self.length += 1
+
+    def take(self, i: int) -> tuple[dict[str, np.ndarray], dict]:
+        return {k: v[: self.length[i], i] for k, v in self.buf.items()}, self.info[i]
+
+
+def episode_info(env, i: int, cfg: CollectConfig, episode_seed: int) -> dict:
+    sim = env.sim
+    return {
+        "source": "simulation",
+        "cube_size_mm": sim.cfg.cube_size_mm,
+        "command_speed": float(sim.speed[i]),
+        "randomization": sim.randomizer.describe(i),
+        "joint_sensor": dataclasses.asdict(sim.cfg.joint_sensor),
+        "joint_sensor_bias": sim.joint_sensors.bias[i].round(5).tolist(),
+        "motor_encoder": sim.motor_encoders.params(i),
+        "actor": cfg.actor,
+        "labeler": cfg.labeler or cfg.actor,
+        "beta": cfg.beta,
+        "env_seed": int(sim.seeds[i]),
+        "episode_seed": episode_seed,
+    }
+
+
+def collect(cfg: CollectConfig) -> dict:
+    from orca_lerobot.eval.evaluate import load_policy
+    from orca_lerobot.teacher.vecenv import OrcaVecEnv
+
+    torch.set_num_threads(cfg.torch_threads)
+    actor = load_policy(cfg.actor)
+    labeler = load_policy(cfg.labeler) if cfg.labeler else actor
+    env_actor = actor.actor if actor.actor != "pt" else labeler.actor
+    env = OrcaVecEnv(cfg.sim, actor=env_actor if env_actor != "pt" else "teacher")
+    n = env.num_envs
+    mix = np.random.default_rng(cfg.sim.seed + 7919)
+    buffers = _Episodes(n, env.sim.max_steps)
+    started = 0
+    for i in range(n):
+        buffers.start(i, episode_info(env, i, cfg, started))
+        started += 1
+    writer = OrcaDatasetWriter(cfg.repo_id, cfg.root, privileged=True, overwrite=cfg.overwrite)
+    written, steps, t0 = 0, 0, time.perf_counter()
+    bar = tqdm(total=cfg.episodes, desc="collect", unit="episode", disable=not cfg.progress)
+    actor.reset()
+    if labeler is not actor:
+        labeler.reset()
+    groups, raw = env.get_observations(), env._obs
+    try:
+        while written < cfg.episodes:
+            label = labeler.act(groups, raw)
+            act = label if actor is labeler else actor.act(groups, raw)
+            if cfg.beta > 0 and actor is not labeler:
+                take = mix.random(n) < cfg.beta
+                act = np.where(take[:, None], label, act)
+            frame = {schema.SIM_KEYS[k]: raw[k] for k in schema.SIM_KEYS}
+            frame["action"] = hand.action_to_joint(label)
+            buffers.add(frame)
+            groups, _, dones, _ = env.step(torch.as_tensor(act))
+            raw = env._obs
+            steps += n
+            for i in np.flatnonzero(dones.numpy()):
+                frames, info = buffers.take(i)
+                length = len(frames["action"])
+                if length >= cfg.min_episode_steps and written < cfg.episodes:
+                    info["termination"] = "time_limit" if length >= env.sim.max_steps else "drop"
+                    writer.add_episode(frames, schema.task_string(info["command_speed"]), info)
+                    written += 1
+                    bar.update(1)
+                buffers.start(i, episode_info(env, i, cfg, started))
+                started += 1
+                actor.reset(np.array([i]))
+                if labeler is not actor:
+                    labeler.reset(np.array([i]))
+    except KeyboardInterrupt:
+        print(f"interrupted: keeping the {written} complete episodes written so far")
+    except BaseException:
+        writer.abort()
+        raise
+    finally:
+        bar.close()
+    if written == 0:
+        writer.abort()
+        raise RuntimeError("no episode was completed: nothing written")
+    root = writer.finalize()
+    seconds = time.perf_counter() - t0
+    return {
+        "root": str(root),
+        "episodes": written,
+        "frames": writer.num_frames,
+        "env_steps": steps,
+        "seconds": round(seconds, 2),
+        "frames_per_s": round(writer.num_frames / seconds, 1),
+    }
+
+
+def default_root(repo_id: str) -> Path:
+    return Path("outputs/datasets") / repo_id.split("/")[-1]

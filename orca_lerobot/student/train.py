@@ -1,0 +1,129 @@
+"""``orca-lerobot train-pt``: ``lerobot-train`` for state-only datasets, at CPU speed.
+
+It takes ``lerobot-train``'s own config and flags (``TrainPipelineConfig``: ``--policy.type=pt``,
+``--dataset.repo_id``, ``--dataset.root``, ``--batch_size``, ``--steps``, ``--output_dir``,
+``--policy.path`` to fine-tune ...) and runs LeRobot's own pieces: ``make_policy``,
+``make_pre_post_processors``, ``make_optimizer_and_scheduler``, ``update_policy`` (the training
+step of ``lerobot-train``), ``save_checkpoint``.  Only the data path differs: LeRobot's reader
+serves about 25 windows/s here, ``FastWindowDataset`` the same items at >100k/s.  The output
+folder is ``lerobot-train``'s (``checkpoints/<step>/pretrained_model``), plus TensorBoard logs
+and ``loss_curve.csv``.
+"""
+
+import csv
+import logging
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+
+def resolve_delta_indices(policy_cfg, features: dict) -> dict[str, list[int]]:
+    """As LeRobot's ``resolve_delta_timestamps``: the observation window for every observation key."""
+    idx = policy_cfg.observation_delta_indices
+    out = {k: list(idx) for k in features if k.startswith("observation.")} if idx else {}
+    if policy_cfg.action_delta_indices:
+        out["action"] = list(policy_cfg.action_delta_indices)
+    return out
+
+
+def train(cfg, torch_threads: int | None = None) -> Path:
+    from accelerate import Accelerator
+    from lerobot.common.train_utils import get_step_checkpoint_dir, save_checkpoint, update_last_checkpoint
+    from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
+    from lerobot.optim.factory import make_optimizer_and_scheduler
+    from lerobot.policies import make_policy, make_pre_post_processors
+    from lerobot.scripts.lerobot_train import update_policy
+    from lerobot.utils.logging_utils import AverageMeter, MetricsTracker
+    from lerobot.utils.random_utils import set_seed
+    from torch.utils.tensorboard import SummaryWriter
+
+    from orca_lerobot.data.fast_dataset import FastWindowDataset
+
+    cfg.validate()
+    if torch_threads:
+        torch.set_num_threads(torch_threads)
+    if cfg.seed is not None:
+        set_seed(cfg.seed)
+    out = Path(cfg.output_dir)
+    if cfg.resume:
+        raise NotImplementedError("train-pt does not resume; start from a checkpoint with --policy.path")
+    if out.exists() and any(out.iterdir()):
+        raise FileExistsError(f"{out} exists and is not empty: choose another --output_dir")
+    meta = LeRobotDatasetMetadata(cfg.dataset.repo_id, root=cfg.dataset.root)
+    dataset = FastWindowDataset(
+        cfg.dataset.repo_id, cfg.dataset.root, resolve_delta_indices(cfg.policy, meta.features), cfg.dataset.episodes
+    )
+    policy = make_policy(cfg=cfg.policy, ds_meta=dataset.meta)
+    kwargs = {} if cfg.policy.pretrained_path else {"dataset_stats": dataset.meta.stats}
+    pre, post = make_pre_post_processors(policy_cfg=cfg.policy, pretrained_path=cfg.policy.pretrained_path, **kwargs)
+    optimizer, scheduler = make_optimizer_and_scheduler(cfg, policy)
+    accelerator = Accelerator(cpu=True)
+    policy, optimizer = accelerator.prepare(policy, optimizer)
+    metrics = {k: AverageMeter(k, ":.3f") for k in ("loss", "grad_norm", "lr", "update_s", "dataloading_s")}
+    tracker = MetricsTracker(cfg.batch_size, dataset.num_frames, dataset.num_episodes, metrics, accelerator=accelerator)
+    out.mkdir(parents=True, exist_ok=True)
+    tb = SummaryWriter(str(out / "tensorboard"))
+    curve = (out / "loss_curve.csv").open("w", newline="")
+    writer: csv.DictWriter | None = None
+    rng = np.random.default_rng(cfg.seed or 0)
+    order = rng.permutation(len(dataset))
+    cursor, t0 = 0, time.perf_counter()
+    bar = tqdm(range(1, cfg.steps + 1), desc="train-pt", unit="step")
+    for step in bar:
+        t_data = time.perf_counter()
+        if cursor + cfg.batch_size > len(order):  # a new epoch: reshuffle
+            order, cursor = rng.permutation(len(dataset)), 0
+        batch = pre(dataset.batch(order[cursor : cursor + cfg.batch_size]))
+        cursor += cfg.batch_size
+        tracker.dataloading_s = time.perf_counter() - t_data
+        tracker, logs = update_policy(
+            tracker, policy, batch, optimizer, cfg.optimizer.grad_clip_norm, accelerator, scheduler
+        )
+        if step % max(1, cfg.log_freq) == 0 or step == cfg.steps:
+            row = {
+                "step": step,
+                "wall_s": round(time.perf_counter() - t0, 2),
+                "loss": round(tracker.loss.val, 5),
+                **{k: round(float(v), 5) for k, v in (logs or {}).items()},
+            }
+            for k, v in row.items():
+                if k != "step":
+                    tb.add_scalar(f"train/{k}", v, step)
+            if writer is None:
+                writer = csv.DictWriter(curve, fieldnames=list(row))
+                writer.writeheader()
+            writer.writerow(row)
+            curve.flush()
+            bar.set_postfix(
+                loss=f"{tracker.loss.val:.4f}", smp_s=f"{cfg.batch_size * step / (time.perf_counter() - t0):.0f}"
+            )
+        if cfg.save_checkpoint and (step % cfg.save_freq == 0 or step == cfg.steps):
+            ckpt = get_step_checkpoint_dir(out, cfg.steps, step)
+            save_checkpoint(ckpt, step, cfg, accelerator.unwrap_model(policy), optimizer, scheduler, pre, post)
+            update_last_checkpoint(ckpt)
+    curve.close()
+    tb.close()
+    logging.info("train-pt done: %s", out)
+    return out / "checkpoints" / "last" / "pretrained_model"
+
+
+def main(argv: list[str]) -> None:
+    """Parse ``argv`` exactly as ``lerobot-train`` does (draccus, ``--config_path``, plugins)."""
+    import sys
+
+    from lerobot.configs import parser
+    from lerobot.configs.train import TrainPipelineConfig
+    from lerobot.utils.import_utils import register_third_party_plugins
+
+    register_third_party_plugins()
+    sys.argv = [sys.argv[0], *argv]
+
+    @parser.wrap()
+    def _run(cfg: TrainPipelineConfig) -> None:
+        path = train(cfg)
+        print(f"policy: {path}")
+
+    _run()

@@ -82,8 +82,7 @@ class CubeRotationBatch:
         self.home = cfg.task.home_pose()
         self.max_steps = cfg.task.max_episode_steps
         # per-env task state
-        self.applied = np.tile(self.home, (n, 1))  # joint position command after the EMA (rad)
-        self.prev_command = self.applied.copy()
+        self.applied = np.tile(self.home, (n, 1))  # the last joint position command, after the EMA (rad)
         self.prev_action = np.tile(hand.joint_to_action(self.home), (n, 1))
         self.speed = np.zeros(n)
         self.omega = np.zeros((n, 3))
@@ -114,7 +113,6 @@ class CubeRotationBatch:
         self.qvel[ids] = 0.0
         self.ctrl[ids] = q0
         self.applied[ids] = q0
-        self.prev_command[ids] = q0
         self.prev_action[ids] = hand.joint_to_action(q0)
         self.speed[ids] = [T.sample_command(self.cfg.task.command, self.rngs[i]) for i in ids]
         self.metrics.reset(ids)
@@ -152,7 +150,6 @@ class CubeRotationBatch:
     def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, dict]:
         """Apply normalized actions (N, 17); returns obs, reward, terminated, truncated, info."""
         a = np.clip(np.nan_to_num(np.asarray(action, dtype=float)), -1.0, 1.0)
-        self.prev_command[:] = self.applied
         self.applied[:] = T.ema(self.applied, hand.action_to_joint(a), self.cfg.task.ema_alpha)
         if self.cfg.task.lock_wrist:
             self.applied[:, hand.WRIST_INDEX] = 0.0
@@ -228,7 +225,7 @@ class CubeRotationBatch:
         obs = {
             **{k: v.copy() for k, v in self.sensor.items()},
             "prev_action": hand.action_to_joint(self.prev_action),  # previous joint targets (rad)
-            "prev_command": self.prev_command.copy(),  # previous joint command after the EMA (rad)
+            "prev_command": self.applied.copy(),  # the joint command last sent, after the EMA (rad)
             "goal": goal,
             "object_pos": cube_pos,
             "object_quat": cube_quat,
@@ -243,7 +240,7 @@ class CubeRotationBatch:
                 cube_quat,
                 goal,
                 self.prev_action,
-                hand.joint_to_action(self.prev_command),
+                hand.joint_to_action(self.applied),
             ],
             axis=-1,
         )

@@ -29,13 +29,21 @@ KEY_DIMS = {
 
 
 class OrcaCubeRotationEnv(gym.Env):
-    metadata = {"render_modes": [], "render_fps": 20}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
 
-    def __init__(self, cfg: SimConfig | None = None, include_privileged: bool = False, **overrides):
+    def __init__(
+        self,
+        cfg: SimConfig | None = None,
+        include_privileged: bool = False,
+        render_mode: str = "rgb_array",
+        **overrides,
+    ):
         cfg = dataclasses.replace(cfg or SimConfig(), num_envs=1, auto_reset=False, **overrides)
         self.cfg = cfg
         self.include_privileged = include_privileged
         self._batch: CubeRotationBatch | None = None
+        self.render_mode = render_mode
+        self._renderer = None
         keys = STUDENT_KEYS + (PRIVILEGED_KEYS if include_privileged else ())
         self.observation_space = spaces.Dict(
             {k: spaces.Box(-np.inf, np.inf, (KEY_DIMS[k],), dtype=np.float32) for k in keys}
@@ -59,6 +67,23 @@ class OrcaCubeRotationEnv(gym.Env):
         else:
             self._batch.reset_all()
         return self._obs(self._batch.observations()), {}
+
+    def render(self) -> np.ndarray:
+        """An RGB frame of the hand and cube (offscreen, MUJOCO_GL=egl by default)."""
+        import mujoco
+
+        b = self.batch
+        model, data = b.batch.get_model(0), b.batch.get_data(0)
+        mujoco.mj_forward(model, data)
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(model, 240, 320)
+        self._renderer.update_scene(data, camera="overview")
+        return self._renderer.render()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
 
     def step(self, action: np.ndarray):
         a = hand.joint_to_action(np.asarray(action, dtype=float).reshape(1, hand.NUM_JOINTS))

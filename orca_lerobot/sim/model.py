@@ -130,6 +130,8 @@ def build_spec(cfg: ModelConfig = ModelConfig()) -> mujoco.MjSpec:
             )
     for finger, tip in FINGERTIPS.items():
         bodies[tip["body"]].add_site(name=f"{finger}_tip", pos=tip["pos"], size=[0.003, 0, 0])
+    spec.worldbody.add_camera(name="overview", pos=[0.18, -0.22, 0.25], xyaxes=[0.77, 0.64, 0, -0.35, 0.42, 0.84])
+    spec.worldbody.add_light(pos=[0, 0, 0.6], dir=[0, 0, -1])
     for b1, b2 in CONTACT_EXCLUDES:
         spec.add_exclude(bodyname1=b1, bodyname2=b2)
     for j in hand.JOINTS:

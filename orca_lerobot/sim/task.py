@@ -55,25 +55,27 @@ class TaskConfig:
     target_xy: tuple[float, float] = (-0.01, 0.015)  # free palm centre, clear of the thumb base (m)
     drop_below: float = 0.0  # cube centre below the palm surface + this (m) is a drop
     drop_radius: float = 0.08  # cube centre farther than this from the target in xy (m) is a drop
+    # A pre-grasp: every fingertip about 4 mm from the resting 55 mm cube's sides (found by a
+    # search over the ROM with MuJoCo's geom distance), so that exploration touches the cube.
     home_pose_deg: dict[str, float] = field(
         default_factory=lambda: {
             "wrist": 0,
-            "thumb_abd": 20,
-            "thumb_mcp": -30,
-            "thumb_pip": 20,
-            "thumb_dip": 20,
-            "index_abd": 0,
-            "middle_abd": 0,
-            "ring_abd": 0,
-            "pinky_abd": 0,
-            "index_mcp": 30,
-            "middle_mcp": 30,
-            "ring_mcp": 30,
-            "pinky_mcp": 30,
-            "index_pip": 30,
-            "middle_pip": 30,
-            "ring_pip": 30,
-            "pinky_pip": 30,
+            "thumb_abd": 14,
+            "thumb_mcp": -15,
+            "thumb_pip": 57,
+            "thumb_dip": 86,
+            "index_abd": 10,
+            "middle_abd": 10,
+            "ring_abd": 5,
+            "pinky_abd": -10,
+            "index_mcp": 72,
+            "middle_mcp": 75,
+            "ring_mcp": 66,
+            "pinky_mcp": 51,
+            "index_pip": 75,
+            "middle_pip": 75,
+            "ring_pip": 72,
+            "pinky_pip": 51,
         }
     )
     reward: RewardConfig = RewardConfig()

@@ -1,0 +1,1 @@
+"""The cube-rotation task as a LeRobot env: ``lerobot-eval --env.type=orca_cube``."""

@@ -1,0 +1,171 @@
+"""What the ORCA robots report and accept, and where it lands in the dataset schema.
+
+lerobot 0.6.1 packs every float a robot reports into ONE ``observation.state`` vector and every
+float action into ``action`` (``lerobot/utils/feature_utils.py::hw_to_dataset_features``, called by
+``lerobot-record`` through ``aggregate_pipeline_dataset_features``); a robot cannot name other
+dataset keys, and only 3-D tuples (cameras) get keys of their own.  So the robots report flat
+``<group>.<joint>`` floats in the schema's group order, and :func:`state_layout` says which slice of
+``observation.state`` is which schema key (``observation.joint_pos``, ...).  :func:`to_schema`
+splits a recorded frame or batch into the shared schema; nothing else needs to know the layout.
+
+The command path both robots apply (:class:`CommandShaper`) lives here too, so the twin and the
+real hand shape a target identically: the twin is only a faithful stand-in if it does.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+
+import numpy as np
+
+from orca_lerobot import hand
+from orca_lerobot.data import schema
+
+ACTION_SUFFIX = ".pos"
+
+# (schema key without "observation.", element names), in the order of observation.state
+STATE_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("joint_pos", hand.JOINT_NAMES),
+    ("joint_vel", hand.JOINT_NAMES),
+    ("motor_pos", hand.JOINT_NAMES),
+    ("motor_vel", hand.JOINT_NAMES),
+    ("prev_action", hand.JOINT_NAMES),
+    ("prev_command", hand.JOINT_NAMES),
+    ("goal", tuple(schema.GOAL_NAMES)),
+)
+STATE_KEY = "observation.state"
+ACTION_KEY = "action"
+
+
+def state_names() -> list[str]:
+    """Names of ``observation.state``: ``joint_pos.wrist``, ..., ``goal.target_z``."""
+    return [f"{group}.{name}" for group, names in STATE_GROUPS for name in names]
+
+
+def action_names() -> list[str]:
+    """Names of ``action``: ``wrist.pos``, ..., ``thumb_dip.pos`` (radians, joint-table order)."""
+    return [f"{name}{ACTION_SUFFIX}" for name in hand.JOINT_NAMES]
+
+
+def observation_features() -> dict[str, type]:
+    return dict.fromkeys(state_names(), float)
+
+
+def action_features() -> dict[str, type]:
+    return dict.fromkeys(action_names(), float)
+
+
+def state_layout() -> dict[str, slice]:
+    """Schema key -> its slice of ``observation.state`` (and ``action`` -> all of ``action``)."""
+    layout: dict[str, slice] = {}
+    start = 0
+    for group, names in STATE_GROUPS:
+        layout[f"observation.{group}"] = slice(start, start + len(names))
+        start += len(names)
+    layout[ACTION_KEY] = slice(0, hand.NUM_JOINTS)
+    return layout
+
+
+STATE_DIM = sum(len(names) for _, names in STATE_GROUPS)
+
+
+def observation_from_groups(groups: dict[str, np.ndarray]) -> dict[str, float]:
+    """Flat robot observation from one vector per group (the keys of ``STATE_GROUPS``)."""
+    obs: dict[str, float] = {}
+    for group, names in STATE_GROUPS:
+        values = np.asarray(groups[group], dtype=float).reshape(len(names))
+        obs.update({f"{group}.{name}": float(v) for name, v in zip(names, values, strict=True)})
+    return obs
+
+
+def action_to_vector(action: dict[str, float]) -> np.ndarray:
+    """A robot action dict to the 17 targets (radians).  Missing, unknown or non-finite entries raise
+    ``ValueError`` naming the joints: a NaN target is never sent, and a typo is never ignored."""
+    expected = action_names()
+    missing = [k for k in expected if k not in action]
+    unknown = [k for k in action if k not in expected]
+    if missing or unknown:
+        raise ValueError(f"action keys: missing {missing or 'none'}, unknown {unknown or 'none'}")
+    q = np.array([float(action[k]) for k in expected])
+    bad = [hand.JOINT_NAMES[i] for i in np.flatnonzero(~np.isfinite(q))]
+    if bad:
+        raise ValueError(f"non-finite joint target for {', '.join(bad)}; nothing was sent")
+    return q
+
+
+def vector_to_action(q: np.ndarray) -> dict[str, float]:
+    q = np.asarray(q, dtype=float).reshape(hand.NUM_JOINTS)
+    return {k: float(v) for k, v in zip(action_names(), q, strict=True)}
+
+
+def to_schema(frame: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Split ``observation.state`` into the shared schema's keys (``observation.joint_pos``, ...).
+
+    Works on one frame (``(108,)``) or a batch (``(T, 108)``); ``action`` passes through, since its
+    17 columns are already the schema's ``action`` in the joint-table order.
+    """
+    state = np.asarray(frame[STATE_KEY])
+    if state.shape[-1] != STATE_DIM:
+        raise ValueError(f"{STATE_KEY} has {state.shape[-1]} columns, expected {STATE_DIM}")
+    out = {key: state[..., sl] for key, sl in state_layout().items() if key != ACTION_KEY}
+    if ACTION_KEY in frame:
+        out[ACTION_KEY] = np.asarray(frame[ACTION_KEY])
+    return out
+
+
+@cache
+def default_goal(speed: float, cube_size_mm: int = 55) -> tuple[float, ...]:
+    """The task's goal command [omega* (rad/s), p* (m)] for a signed speed about +z, with the target
+    position the simulation uses (palm centre, cube resting on it), so real and simulated episodes
+    carry the same ``observation.goal``."""
+    from orca_lerobot.sim import task as T
+    from orca_lerobot.sim.model import ModelConfig, build_model, palm_top
+
+    top = palm_top(build_model(ModelConfig(cube_size_mm=cube_size_mm)))
+    target = T.target_position(T.TaskConfig(), top, cube_size_mm)
+    return tuple(float(v) for v in T.goal_command(np.array([speed]), target)[0])
+
+
+class CommandShaper:
+    """Target (radians) -> joint position command, the same for the real hand and the twin.
+
+    clamp to the ROM -> the task's EMA (``a_applied = alpha a + (1 - alpha) a_applied_prev``, as the
+    simulation applies it) -> at most ``max_step_rad`` per tick and joint -> wrist at 0 when held.
+    ``prev_action`` / ``prev_command`` follow the simulation's definitions exactly: after a tick,
+    ``prev_action`` is the (clamped) target of that tick and ``prev_command`` the command sent in it.
+    """
+
+    def __init__(self, ema_alpha: float, max_step_rad: float | None, hold_wrist_zero: bool):
+        if not 0.0 < ema_alpha <= 1.0:
+            raise ValueError(f"ema_alpha must be in (0, 1], got {ema_alpha}")
+        if max_step_rad is not None and max_step_rad <= 0:
+            raise ValueError(f"max_step_rad must be positive or None, got {max_step_rad}")
+        self.ema_alpha = ema_alpha
+        self.max_step_rad = max_step_rad
+        self.hold_wrist_zero = hold_wrist_zero
+        self.reset(np.zeros(hand.NUM_JOINTS))
+
+    def _hold(self, q: np.ndarray) -> np.ndarray:
+        q = hand.clamp_to_rom(np.asarray(q, dtype=float).reshape(hand.NUM_JOINTS))
+        if self.hold_wrist_zero:
+            q[hand.WRIST_INDEX] = 0.0
+        return q
+
+    def reset(self, q: np.ndarray, prev_action: np.ndarray | None = None) -> None:
+        """Start from pose ``q`` (a measured pose, or the simulation's reset pose)."""
+        self.applied = self._hold(q)
+        self.prev_action = self.applied.copy() if prev_action is None else hand.clamp_to_rom(prev_action)
+
+    def __call__(self, target: np.ndarray) -> np.ndarray:
+        target = hand.clamp_to_rom(np.asarray(target, dtype=float).reshape(hand.NUM_JOINTS))
+        step = self.ema_alpha * (target - self.applied)
+        if self.max_step_rad is not None:
+            step = np.clip(step, -self.max_step_rad, self.max_step_rad)
+        command = self._hold(self.applied + step)
+        self.applied, self.prev_action = command, target
+        return command.copy()
+
+    @property
+    def prev_command(self) -> np.ndarray:
+        """The command last sent (the paper's q^cmd_{t-1} for the next observation)."""
+        return self.applied.copy()

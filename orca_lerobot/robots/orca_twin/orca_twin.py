@@ -1,0 +1,126 @@
+"""The ORCA hand's simulated twin: ``orca_hand``'s features, backed by the MuJoCo task.
+
+One env of ``CubeRotationBatch`` (num_envs=1, nthread=1, auto_reset=False, trial_mode=True: a
+dropped cube is re-placed on the palm and the episode goes on).  The joint sensors and motor
+encoders are the task's models, so ``observation.state`` is what the real hand would report and a
+dataset recorded here has the real hand's layout (``orca_lerobot.robots.features``).
+
+Each ``send_action`` shapes the target exactly as the real hand does (``CommandShaper``: ROM clamp,
+the task's EMA, the per-tick rate limit, wrist at 0) and advances physics by one control period
+(50 ms).  The twin never sleeps: lerobot's loops hold the rate with ``precise_sleep``, so running
+``lerobot-record --dataset.fps=20`` paces it in real time, and anything else can step it as fast as
+it likes.
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+
+import numpy as np
+from lerobot.robots.robot import Robot
+from lerobot.utils.decorators import check_if_already_connected, check_if_not_connected
+
+from orca_lerobot import hand as H
+from orca_lerobot.robots import features
+from orca_lerobot.robots.features import CommandShaper
+
+from .config_orca_twin import OrcaTwinConfig
+
+SENSOR_GROUPS = ("joint_pos", "joint_vel", "motor_pos", "motor_vel", "goal")
+
+
+class OrcaTwin(Robot):
+    config_class = OrcaTwinConfig
+    name = "orca_twin"
+
+    def __init__(self, config: OrcaTwinConfig):
+        super().__init__(config)
+        self.config = config
+        from orca_lerobot.sim.task import TaskConfig
+
+        self.ema_alpha = TaskConfig().ema_alpha  # the task applies it; the shaper must agree
+        self.shaper = CommandShaper(self.ema_alpha, config.max_step_rad, config.hold_wrist_zero)
+        self.batch = None
+        self._obs: dict[str, np.ndarray] | None = None
+        self.drops = 0
+        self.cameras: dict = {}  # lerobot-record sizes its image writers by len(robot.cameras)
+
+    @cached_property
+    def observation_features(self) -> dict[str, type]:
+        return features.observation_features()
+
+    @cached_property
+    def action_features(self) -> dict[str, type]:
+        return features.action_features()
+
+    @property
+    def is_connected(self) -> bool:
+        return self.batch is not None
+
+    @property
+    def is_calibrated(self) -> bool:
+        return True
+
+    @property
+    def sim_observation(self) -> dict[str, np.ndarray]:
+        """The task's full observation of the last step (privileged groups included), for diagnostics."""
+        return {k: v[0].copy() for k, v in self._obs.items()}
+
+    @check_if_already_connected
+    def connect(self, calibrate: bool = True) -> None:
+        from orca_lerobot.sim import task as T
+        from orca_lerobot.sim.batch import CubeRotationBatch, SimConfig
+        from orca_lerobot.sim.randomize import RandomizationConfig
+
+        c = self.config
+        task = T.TaskConfig(lock_wrist=c.hold_wrist_zero, command=T.CommandConfig(fixed_speed=c.goal_speed))
+        sim = SimConfig(
+            num_envs=1,
+            nthread=1,
+            seed=c.seed,
+            cube_size_mm=c.cube_size_mm,
+            trial_mode=True,
+            auto_reset=False,
+            task=task,
+            randomization=RandomizationConfig(enabled=c.randomize),
+        )
+        self.batch = CubeRotationBatch(sim, seeds=[c.seed])
+        self.reset()
+
+    def reset(self) -> None:
+        """A new episode of the task: home pose with noise, the cube re-placed, a new command."""
+        self.batch.reset_all()
+        self._obs = self.batch.observations()
+        self.shaper.reset(self.batch.applied[0], prev_action=H.action_to_joint(self.batch.prev_action[0]))
+        self.drops = 0
+
+    def calibrate(self) -> None:
+        """Nothing to calibrate in simulation."""
+
+    def configure(self) -> None:
+        """Nothing to configure in simulation."""
+
+    @check_if_not_connected
+    def get_observation(self) -> dict[str, float]:
+        groups = {k: self._obs[k][0] for k in SENSOR_GROUPS}
+        groups["prev_action"] = self.shaper.prev_action
+        groups["prev_command"] = self.shaper.prev_command
+        return features.observation_from_groups(groups)
+
+    @check_if_not_connected
+    def send_action(self, action: dict[str, float]) -> dict[str, float]:
+        target = features.action_to_vector(action)  # ValueError naming the joint, as on the hand
+        applied = self.shaper.applied.copy()
+        command = self.shaper(target)
+        # The task applies its own EMA to what it is given; hand it the target whose EMA is `command`
+        # (between the previous command and the clamped target, so inside the ROM).
+        sim_target = applied + (command - applied) / self.ema_alpha
+        obs, _, _, _, info = self.batch.step(H.joint_to_action(sim_target)[None])
+        self._obs = obs
+        self.drops += int(info["drop"][0])
+        return features.vector_to_action(command)
+
+    @check_if_not_connected
+    def disconnect(self) -> None:
+        self.batch = None
+        self._obs = None

@@ -46,6 +46,12 @@ def cmd_train_pt(args: argparse.Namespace, rest: list[str]) -> None:
     train_pt(rest)
 
 
+def cmd_to_schema(args: argparse.Namespace, rest: list[str]) -> None:
+    from orca_lerobot.data.convert import to_schema
+
+    print(f"dataset: {to_schema(args.src, args.out, args.repo_id, overwrite=args.overwrite)}")
+
+
 def cmd_evaluate(args: argparse.Namespace, rest: list[str]) -> None:
     from orca_lerobot.eval.evaluate import evaluate_policy
 
@@ -94,6 +100,13 @@ def main(argv: list[str] | None = None) -> None:
     p = sub.add_parser("collect", help="policy rollouts (teacher, student, DAgger mixture) -> LeRobot dataset")
     p.add_argument("--config", help="draccus YAML, e.g. configs/collect_teacher.yaml")
     p.set_defaults(func=cmd_collect)
+
+    p = sub.add_parser("to-schema", help="a lerobot-record/-rollout dataset of an ORCA robot -> the shared schema")
+    p.add_argument("src", help="the recorded dataset's folder")
+    p.add_argument("--out", required=True)
+    p.add_argument("--repo-id", default="local/orca_recording")
+    p.add_argument("--overwrite", action="store_true")
+    p.set_defaults(func=cmd_to_schema)
 
     p = sub.add_parser("evaluate", help="the paper's protocol: RPM, RA, DFSR, DC (mean ± std)")
     p.add_argument("--policy", required=True, help="a policy folder (PPO or LeRobot pretrained_model)")

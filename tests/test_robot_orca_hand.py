@@ -86,7 +86,9 @@ def test_state_layout_reaches_every_schema_key_with_its_names():
             assert [n.removesuffix(".pos") for n in features.action_names()] == schema.REAL_FEATURES[key]["names"]
             continue
         group = key.removeprefix("observation.")
-        assert [n.removeprefix(group + ".") for n in names[sl]] == schema.REAL_FEATURES[key]["names"]
+        stripped = [n.removeprefix(group + ".").rsplit(".", 1)[0] for n in names[sl]]
+        assert stripped == schema.REAL_FEATURES[key]["names"]
+        assert all(n.endswith((".pos", ".vel")) for n in names[sl])  # what lerobot-rollout keeps
     assert set(layout) == set(schema.REAL_FEATURES)
     assert len(names) == features.STATE_DIM == 6 * 17 + 6
     state = np.arange(features.STATE_DIM, dtype=float)
@@ -120,8 +122,8 @@ def test_connect_observe_act_round_trip(make_robot):
     obs = robot.get_observation()
     assert list(obs) == list(robot.observation_features)
     neutral = H.from_orca_degrees(robot.hand.config.neutral_position)
-    np.testing.assert_allclose([obs[f"joint_pos.{n}"] for n in H.JOINT_NAMES], neutral, atol=1e-9)
-    assert obs["goal.omega_z"] == pytest.approx(robot.config.goal_speed)
+    np.testing.assert_allclose([obs[features.state_key("joint_pos", n)] for n in H.JOINT_NAMES], neutral, atol=1e-9)
+    assert obs[features.state_key("goal", "omega_z")] == pytest.approx(robot.config.goal_speed)
 
     target = neutral.copy()
     target[MCP] += 0.1  # inside the rate limit after the EMA
@@ -131,11 +133,15 @@ def test_connect_observe_act_round_trip(make_robot):
     np.testing.assert_allclose(features.action_to_vector(sent), expected, atol=1e-12)
 
     obs = robot.get_observation()
-    assert obs["joint_pos.index_mcp"] == pytest.approx(expected[MCP], abs=1e-6)  # the mock tracks at once
-    assert obs["motor_pos.index_mcp"] == pytest.approx(expected[MCP], abs=1e-6)
-    assert obs["joint_vel.index_mcp"] == pytest.approx((expected[MCP] - neutral[MCP]) * robot.config.control_hz)
-    assert obs["prev_action.index_mcp"] == pytest.approx(target[MCP])
-    assert obs["prev_command.index_mcp"] == pytest.approx(expected[MCP])  # the command last sent
+    assert obs[features.state_key("joint_pos", "index_mcp")] == pytest.approx(
+        expected[MCP], abs=1e-6
+    )  # the mock tracks at once
+    assert obs[features.state_key("motor_pos", "index_mcp")] == pytest.approx(expected[MCP], abs=1e-6)
+    assert obs[features.state_key("joint_vel", "index_mcp")] == pytest.approx(
+        (expected[MCP] - neutral[MCP]) * robot.config.control_hz
+    )
+    assert obs[features.state_key("prev_action", "index_mcp")] == pytest.approx(target[MCP])
+    assert obs[features.state_key("prev_command", "index_mcp")] == pytest.approx(expected[MCP])  # the command last sent
 
 
 def test_targets_are_clamped_to_the_rom_and_rate_limited(make_robot, monkeypatch):
@@ -325,8 +331,10 @@ def test_encoder_parity_error_holds_the_last_reading_then_stops_naming_joint_and
     robot.connect()
     good = robot.get_observation()
     # the mock encoders read count 0 = the calibration anchor, i.e. the ROM upper end
-    assert good["joint_pos.index_mcp"] == pytest.approx(H.ROM_HIGH[MCP], abs=1e-6)
-    assert good["joint_pos.wrist"] == good["motor_pos.wrist"]  # no encoder: the motor estimate
+    assert good[features.state_key("joint_pos", "index_mcp")] == pytest.approx(H.ROM_HIGH[MCP], abs=1e-6)
+    assert (
+        good[features.state_key("joint_pos", "wrist")] == good[features.state_key("motor_pos", "wrist")]
+    )  # no encoder: the motor estimate
     assert "thumb_pip" not in robot._encoder_joints  # orca-core's protocol has no thumb_pip slot
 
     slot = JOINT_TO_ENCODER_SLOT["index_mcp"]
@@ -339,7 +347,7 @@ def test_encoder_parity_error_holds_the_last_reading_then_stops_naming_joint_and
     time.sleep(0.05)
     for _ in range(2):  # held, not decoded from the corrupt word
         obs = robot.get_observation()
-        assert obs["joint_pos.index_mcp"] == good["joint_pos.index_mcp"]
+        assert obs[features.state_key("joint_pos", "index_mcp")] == good[features.state_key("joint_pos", "index_mcp")]
     with pytest.raises(OrcaEncoderError, match=r"ORCA hand on mock: encoder parity/angle error on index_mcp"):
         robot.get_observation()
     assert not robot.is_connected

@@ -51,7 +51,10 @@ def test_twin_has_the_hands_features(twin, tmp_path):
     assert twin.action_features == real.action_features == features.action_features()
     obs = twin.get_observation()
     assert list(obs) == features.state_names()
-    assert obs["goal.omega_x"] == 0.0 and 0.5 <= abs(obs["goal.omega_z"]) <= 1.5
+    assert (
+        obs[features.state_key("goal", "omega_x")] == 0.0
+        and 0.5 <= abs(obs[features.state_key("goal", "omega_z")]) <= 1.5
+    )
 
 
 def test_twin_steps_once_per_action_with_the_hands_command_path(twin):
@@ -69,9 +72,13 @@ def test_twin_steps_once_per_action_with_the_hands_command_path(twin):
         np.testing.assert_allclose(twin.batch.applied[0], sent, atol=1e-12)
     obs = twin.get_observation()
     np.testing.assert_allclose(
-        [obs[f"prev_command.{n}"] for n in H.JOINT_NAMES], twin.batch.observations()["prev_command"][0], atol=1e-12
+        [obs[features.state_key("prev_command", n)] for n in H.JOINT_NAMES],
+        twin.batch.observations()["prev_command"][0],
+        atol=1e-12,
     )
-    np.testing.assert_allclose([obs[f"prev_action.{n}"] for n in H.JOINT_NAMES], H.clamp_to_rom(target))
+    np.testing.assert_allclose(
+        [obs[features.state_key("prev_action", n)] for n in H.JOINT_NAMES], H.clamp_to_rom(target)
+    )
     assert np.isfinite(list(obs.values())).all()
     bad = features.vector_to_action(target)
     bad["ring_abd.pos"] = float("nan")
@@ -207,3 +214,67 @@ def test_replay_reads_the_schema_writers_bare_joint_names(tmp_path):
     teleop.connect()
     got = np.stack([features.action_to_vector(teleop.get_action()) for _ in range(5)])
     np.testing.assert_allclose(got, rows, atol=1e-6)
+
+
+def test_lerobot_rollout_runs_pt_on_the_twin_and_the_recording_converts_to_the_schema(tiny_dataset, tmp_path):
+    """The deployment path: a pt policy driving the twin through lerobot-rollout, recorded, then
+    split into the shared schema (LeRobot packs robot floats into one observation.state)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from orca_lerobot.data import schema as S
+    from orca_lerobot.data.convert import to_schema
+    from orca_lerobot.student.train import main as train_pt
+
+    train_pt(
+        [
+            "--policy.type=pt",
+            "--dataset.repo_id=local/tiny",
+            f"--dataset.root={tiny_dataset['root']}",
+            "--steps=2",
+            "--batch_size=8",
+            f"--output_dir={tmp_path / 'pt'}",
+            "--policy.device=cpu",
+            "--wandb.enable=false",
+            "--save_freq=2",
+            "--policy.n_obs_steps=3",
+        ]
+    )
+    policy = tmp_path / "pt" / "checkpoints" / "last" / "pretrained_model"
+    rec = tmp_path / "rollout_twin"
+    cmd = [
+        str(Path(sys.executable).parent / "lerobot-rollout"),
+        "--robot.type=orca_twin",
+        f"--policy.path={policy}",
+        "--strategy.type=episodic",
+        "--strategy.reset_to_initial_position=false",
+        "--dataset.repo_id=local/rollout_twin",
+        f"--dataset.root={rec}",
+        "--dataset.num_episodes=1",
+        "--dataset.episode_time_s=1.5",
+        "--dataset.reset_time_s=0",
+        "--dataset.push_to_hub=false",
+        "--dataset.video=false",
+        "--dataset.fps=20",
+        "--fps=20",
+        "--play_sounds=false",
+        "--return_to_initial_position=false",
+    ]
+    r = subprocess.run(
+        cmd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={"HF_HUB_OFFLINE": "1", "OMP_NUM_THREADS": "1", "PATH": "/usr/bin:/bin"},
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    out = to_schema(rec, tmp_path / "schema", "local/rollout_twin")
+    ds = LeRobotDataset("local/rollout_twin", root=out)
+    assert set(S.REAL_FEATURES) <= set(ds.features) and not any(S.is_privileged(k) for k in ds.features)
+    assert ds.meta.robot_type == S.ROBOT_TYPE and len(ds) >= 20
+    item = ds[len(ds) - 1]
+    assert np.isfinite(item["observation.joint_pos"].numpy()).all()
+    assert abs(float(item["observation.goal"][2])) > 0  # the commanded speed made it through

@@ -37,9 +37,20 @@ STATE_KEY = "observation.state"
 ACTION_KEY = "action"
 
 
+VELOCITY_GROUPS = ("joint_vel", "motor_vel")
+
+
+def state_key(group: str, name: str) -> str:
+    """A robot float's name: ``<group>.<joint>.pos`` or ``.vel``.  lerobot-rollout 0.6.1 keeps only
+    robot floats whose names end in ``.pos`` or ``.vel`` (``rollout/context.py``), so every name
+    ends in one, by what it measures."""
+    vel = group in VELOCITY_GROUPS or name.startswith("omega")
+    return f"{group}.{name}.{'vel' if vel else 'pos'}"
+
+
 def state_names() -> list[str]:
-    """Names of ``observation.state``: ``joint_pos.wrist``, ..., ``goal.target_z``."""
-    return [f"{group}.{name}" for group, names in STATE_GROUPS for name in names]
+    """Names of ``observation.state``: ``joint_pos.wrist.pos``, ..., ``goal.target_z.pos``."""
+    return [state_key(group, name) for group, names in STATE_GROUPS for name in names]
 
 
 def action_names() -> list[str]:
@@ -74,7 +85,7 @@ def observation_from_groups(groups: dict[str, np.ndarray]) -> dict[str, float]:
     obs: dict[str, float] = {}
     for group, names in STATE_GROUPS:
         values = np.asarray(groups[group], dtype=float).reshape(len(names))
-        obs.update({f"{group}.{name}": float(v) for name, v in zip(names, values, strict=True)})
+        obs.update({state_key(group, name): float(v) for name, v in zip(names, values, strict=True)})
     return obs
 
 

@@ -1,0 +1,22 @@
+# PT-Joint on a 2-core CPU budget (orca-lerobot train-pt --config_path=configs/pt/pt_joint_cpu.yaml).
+# Departures from the paper (batch 256, lr 1e-5, 6000 steps) and why:
+#  - lr 1e-4: ten times the paper's, because the budget allows about a tenth of its sample passes;
+#  - steps 1500: about 25 minutes at the ~250 samples/s measured here (scripts/bench_pt.py).
+dataset:
+  repo_id: local/orca_teacher_rollouts
+  root: outputs/datasets/orca_teacher_rollouts
+policy:
+  type: pt
+  sensor_source: joint
+  optimizer_lr: 1.0e-4
+  device: cpu
+  push_to_hub: false
+batch_size: 256
+steps: 1500
+output_dir: outputs/train/pt_joint_cpu
+job_name: pt_joint_cpu
+log_freq: 25
+save_freq: 500
+num_workers: 0
+wandb:
+  enable: false

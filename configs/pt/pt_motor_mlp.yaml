@@ -1,0 +1,22 @@
+# lerobot-train --config_path=configs/pt/pt_motor_mlp.yaml   (or: orca-lerobot train-pt --config_path=...)
+# The paper's student training: batch 256, lr 1e-5, weight decay 0.01, 6000 steps.
+dataset:
+  repo_id: local/orca_teacher_rollouts
+  root: outputs/datasets/orca_teacher_rollouts
+policy:
+  type: pt
+  sensor_source: motor
+  encoder: mlp
+  n_obs_steps: 10
+  reconstruction: true
+  device: cpu
+  push_to_hub: false
+batch_size: 256
+steps: 6000
+output_dir: outputs/train/pt_motor_mlp
+job_name: pt_motor_mlp
+log_freq: 50
+save_freq: 1000
+num_workers: 0
+wandb:
+  enable: false

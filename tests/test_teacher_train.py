@@ -1,0 +1,96 @@
+"""PPO training in resumable chunks; the evaluation command on a PPO folder."""
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import torch
+
+CLI = str(Path(sys.executable).parent / "orca-lerobot")
+TINY = [
+    "--sim.num_envs=8",
+    "--sim.nthread=1",
+    "--ppo.num_steps_per_env=8",
+    "--eval_interval=1000",
+    "--checkpoint_minutes=0",
+    "--ppo.actor_hidden_dims=[32,32]",
+    "--ppo.critic_hidden_dims=[32,32]",
+]
+
+
+def iterations(log: Path) -> list[int]:
+    return [int(m) for m in re.findall(r"\] it (\d+) \|", log.read_text())] if log.exists() else []
+
+
+def test_sigkill_then_resume_loses_at_most_one_checkpoint_interval(tmp_path):
+    run = tmp_path / "run"
+    log = tmp_path / "train.log"
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    with log.open("w") as f:
+        p = subprocess.Popen(
+            [CLI, "train-teacher", f"--run_dir={run}", "--max_iterations=100000", *TINY],
+            stdout=f,
+            stderr=subprocess.STDOUT,
+            env=env,
+        )
+    deadline = time.time() + 240
+    while (len(iterations(log)) < 4 or not (run / "checkpoint.pt").exists()) and time.time() < deadline:
+        time.sleep(0.2)
+    os.kill(p.pid, signal.SIGKILL)
+    p.wait()
+    done = max(iterations(log))
+    saved = torch.load(run / "checkpoint.pt", weights_only=False)["iter"]
+    assert saved >= done - 1, (saved, done)  # at most one interval (here: one iteration) lost
+    r = subprocess.run(
+        [CLI, "train-teacher", f"--run_dir={run}", f"--max_iterations={saved + 3}", "--resume", *TINY],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=240,
+    )
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    assert f"resumed {run / 'checkpoint.pt'} at iteration {saved + 1}" in r.stdout
+    assert re.findall(r"\] it (\d+) \|", r.stdout)[0] == str(saved + 1)
+    assert torch.load(run / "checkpoint.pt", weights_only=False)["iter"] == saved + 2
+    cfg = json.loads((run / "policy" / "config.json").read_text())
+    assert cfg["type"] == "orca_rsl_rl_mlp" and cfg["iteration"] == saved + 2  # the last completed iteration
+    # without --resume an existing run is not overwritten
+    r = subprocess.run(
+        [CLI, "train-teacher", f"--run_dir={run}", "--max_iterations=1", *TINY],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=240,
+    )
+    assert r.returncode != 0 and "--resume" in r.stderr
+
+
+def test_evaluate_prints_the_four_metrics(random_teacher, tmp_path):
+    out = tmp_path / "eval.json"
+    r = subprocess.run(
+        [
+            CLI,
+            "evaluate",
+            "--policy",
+            str(random_teacher),
+            "--trials",
+            "2",
+            "--seconds",
+            "1",
+            "--json",
+            str(out),
+            "--no-progress",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=240,
+    )
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert re.search(r"RPM [0-9.]+ ± [0-9.]+ \| RA .* \| DFSR .* \| DC", r.stdout)
+    res = json.loads(out.read_text())
+    assert set(res) >= {"rpm", "ra", "dfsr", "dc", "per_trial"} and len(res["per_trial"]["rpm"]) == 2

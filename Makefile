@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup test bench lint demo report clean
+.PHONY: setup test bench lint demo report report-quick clean
 
 setup: $(STAMP)
 
@@ -22,8 +22,21 @@ lint: setup
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
 
+# The main job on the embedded default (simulation, local data, no hardware, no network).
+demo: setup
+	$(PY) scripts/demo.py
+
 bench: setup
 	$(PY) scripts/bench_sim.py --out reports/bench_sim.json
+	$(PY) scripts/bench_pt.py --out reports/bench_pt.json
+
+# The paper's tables, reconstruction and tracking studies, ours beside the paper's: reports/README.md.
+report: setup
+	$(PY) scripts/make_report.py --mode full
+
+# The same code at tiny budgets (throwaway policies where policies/ lacks them): reports/quick/README.md.
+report-quick: setup
+	$(PY) scripts/make_report.py --mode quick
 
 clean:
 	rm -rf $(VENV) *.egg-info

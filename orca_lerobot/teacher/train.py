@@ -236,8 +236,13 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
             runner.learn(num_learning_iterations=remaining)
         except BudgetExceeded:
             print(f"chunk budget of {cfg.wall_minutes} min spent; checkpoint saved, continue with --resume", flush=True)
+        except KeyboardInterrupt:
+            runner.save(force=True)
+            print("interrupted: checkpoint saved, continue with --resume", flush=True)
         else:
             runner.save(force=True)
+        if runner.logger.writer is not None:
+            runner.logger.writer.flush()
     export(runner, run_dir / "policy")
     return run_dir
 

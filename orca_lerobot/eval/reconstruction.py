@@ -1,0 +1,451 @@
+"""How well each PT encoder reconstructs what it never sees: the cube's position and the clean joint state.
+
+Protocol (the paper's Fig. 5-6, in simulation): N envs (default 32) in trial mode for S seconds,
+seeded ``seed + env``.  One policy drives (by default the first model, the Transformer); every
+model reads the same observations with its own per-env window and reports its reconstruction
+heads each step, so all models are scored on identical states and the comparison is paired by env.
+Per env: RMSE over time of each axis of the object position, and of the position error's norm
+(total = sqrt(mean_t |p_hat - p|^2)), in mm; per joint: RMSE of clean position (rad) and velocity
+(rad/s).  Across envs: mean +- std, paired t-tests (scipy.stats.ttest_rel) between every pair of
+models with Bonferroni correction, and Cohen's d for paired samples (mean diff / std diff).
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+from scipy import stats as sps
+from tensordict import TensorDict
+
+from orca_lerobot import hand
+from orca_lerobot.eval import paper
+from orca_lerobot.eval.harness import BatchPolicy, run_trials, trial_sim_config
+
+AXES = ("x", "y", "z")
+GROUP_LABELS = {"wrist": "Wrist", "abd": "ABD", "mcp": "MCP", "pip": "PIP", "dip": "DIP"}
+PAPER_ENV = 21  # the paper's representative environment
+
+
+# ---------------------------------------------------------------------------------------------- statistics
+def rmse(err: np.ndarray, axis: int = 0) -> np.ndarray:
+    """Root mean square of an error array along ``axis`` (time)."""
+    return np.sqrt(np.mean(np.square(err), axis=axis))
+
+
+def position_rmse_mm(pred: np.ndarray, true: np.ndarray) -> dict[str, np.ndarray]:
+    """(S, N, 3) trajectories in metres -> per-env per-axis RMSE (N, 3) and total RMSE of the error norm (N,), mm."""
+    err = (np.asarray(pred) - np.asarray(true)) * 1000.0
+    return {"axis": rmse(err, axis=0), "total": np.sqrt(np.mean(np.sum(err**2, axis=-1), axis=0))}
+
+
+def paired_ttest(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+    """Two-sided paired t-test over envs: (t, p).  NaN when the differences have no spread."""
+    res = sps.ttest_rel(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+    return float(res.statistic), float(res.pvalue)
+
+
+def cohens_d_paired(a: np.ndarray, b: np.ndarray) -> float:
+    """Effect size of paired samples: mean(a - b) / std(a - b) (ddof 1).  Positive: a is larger."""
+    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    sd = d.std(ddof=1) if len(d) > 1 else 0.0
+    return float(d.mean() / sd) if sd > 0 else float("nan")
+
+
+def bonferroni(p: float, comparisons: int) -> float:
+    """Family-wise correction: p times the number of comparisons, at most 1."""
+    return float(min(1.0, p * comparisons)) if np.isfinite(p) else float("nan")
+
+
+def stars(p: float) -> str:
+    if not np.isfinite(p):
+        return "n/a"
+    return "***" if p < 0.001 else "**" if p < 0.01 else "*" if p < 0.05 else "n.s."
+
+
+def pairwise_tests(per_env: Mapping[str, np.ndarray]) -> list[dict]:
+    """Every pair of models on the same envs: t, raw and Bonferroni p, Cohen's d of (a - b)."""
+    pairs = list(itertools.combinations(per_env, 2))
+    out = []
+    for a, b in pairs:
+        t, p = paired_ttest(per_env[a], per_env[b])
+        p_adj = bonferroni(p, len(pairs))
+        diff = float(np.mean(per_env[a] - per_env[b]))
+        d = cohens_d_paired(per_env[a], per_env[b])
+        out.append({"a": a, "b": b, "mean_diff": diff, "t": t, "p": p, "p_bonferroni": p_adj, "cohens_d": d})
+        out[-1]["stars"] = stars(p_adj)
+    return out
+
+
+def mean_std(x: np.ndarray, axis: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    return np.mean(x, axis=axis), np.std(x, axis=axis)
+
+
+# ---------------------------------------------------------------------------------------------- rollout
+class ObservingPolicy:
+    """A BatchPolicy that lets ``driver`` act and every model observe, recording truth and reconstructions."""
+
+    def __init__(self, driver: BatchPolicy, models: Mapping[str, BatchPolicy]):
+        self.driver, self.models = driver, dict(models)
+        self.actor = driver.actor
+        self.truth: list[dict[str, np.ndarray]] = []
+        self.pred: dict[str, list[dict[str, np.ndarray]]] = {k: [] for k in self.models}
+
+    def reset(self, ids: np.ndarray | None = None) -> None:
+        for m in {id(p): p for p in (self.driver, *self.models.values())}.values():
+            m.reset(ids)
+
+    def act(self, groups: TensorDict, raw: dict[str, np.ndarray]) -> np.ndarray:
+        keys = ("object_pos", "joint_pos_clean", "joint_vel_clean", "joint_pos", "joint_vel", "motor_pos", "motor_vel")
+        self.truth.append({k: raw[k].copy() for k in keys})
+        action = None
+        for name, m in self.models.items():
+            a = m.act(groups, raw)
+            self.pred[name].append({k: v.copy() for k, v in m.last_reconstruction.items()})
+            action = a if m is self.driver else action
+        return self.driver.act(groups, raw) if action is None else action
+
+    def arrays(self) -> tuple[dict[str, np.ndarray], dict[str, dict[str, np.ndarray]]]:
+        """Truth and predictions as (S, N, d) arrays."""
+        truth = {k: np.stack([f[k] for f in self.truth]) for k in self.truth[0]}
+        pred = {n: {k: np.stack([f[k] for f in fs]) for k in fs[0]} for n, fs in self.pred.items()}
+        return truth, pred
+
+
+def load_reconstructing(path: Path):
+    """A LeRobot ``pt`` policy folder with its reconstruction heads (a No-Recon student has none)."""
+    from orca_lerobot.eval.evaluate import load_policy
+
+    policy = load_policy(path)
+    if getattr(policy, "actor", None) != "pt":
+        raise ValueError(f"{path}: reconstruction needs a LeRobot pt policy, got a {policy.actor!r} PPO policy")
+    if not policy.policy.config.reconstruction:
+        raise ValueError(f"{path}: trained with reconstruction=false, it has no reconstruction heads")
+    return policy
+
+
+def rollout(
+    models: Mapping[str, Path],
+    envs: int = paper.RECON_ENVS,
+    seconds: float = 20.0,
+    cube_mm: int = 55,
+    seed: int = 0,
+    speed: float = 1.5,
+    driver: Path | None = None,
+    progress: bool = True,
+) -> dict:
+    """Run the batched sim with every model observing; truth and predictions per step."""
+    import torch
+
+    from orca_lerobot.eval.evaluate import load_policy
+
+    torch.set_num_threads(1)
+    loaded = {name: load_reconstructing(Path(p)) for name, p in models.items()}
+    drive = load_policy(driver) if driver is not None else next(iter(loaded.values()))
+    obs = ObservingPolicy(drive, loaded)
+    metrics = run_trials(obs, trial_sim_config(cube_mm, envs, seconds, seed, speed, nthread=1), progress=progress)
+    truth, pred = obs.arrays()
+    sources = {name: m.policy.config.sensor_source for name, m in loaded.items()}
+    driver_name = str(driver) if driver is not None else next(iter(models))
+    return {"truth": truth, "pred": pred, "sources": sources, "driver": driver_name, "driver_metrics": metrics}
+
+
+# ---------------------------------------------------------------------------------------------- summary
+def summarize(run: dict) -> dict:
+    """Per model: object RMSE per env (total, per axis), per-joint RMSE (mean over envs), input RMSE."""
+    truth, out = run["truth"], {}
+    for name, p in run["pred"].items():
+        obj = position_rmse_mm(p["object_pos"], truth["object_pos"])
+        jp = rmse(p["joint_pos"] - truth["joint_pos_clean"])  # (N, 17)
+        jv = rmse(p["joint_vel"] - truth["joint_vel_clean"])
+        src = run["sources"][name]
+        ip = rmse(truth[f"{src}_pos"] - truth["joint_pos_clean"])
+        iv = rmse(truth[f"{src}_vel"] - truth["joint_vel_clean"])
+        out[name] = {
+            "sensor_source": src,
+            "object_total_mm": obj["total"],
+            "object_axis_mm": obj["axis"],
+            "joint_pos_rad": jp.mean(0),
+            "joint_vel_rad_s": jv.mean(0),
+            "input_pos_rad": ip.mean(0),
+            "input_vel_rad_s": iv.mean(0),
+        }
+    return out
+
+
+def group_means(per_joint: np.ndarray) -> dict[str, float]:
+    return {g: float(np.mean(per_joint[hand.group_indices(g)])) for g in hand.GROUPS}
+
+
+def to_json(summary: dict, tests: list[dict]) -> dict:
+    """Numbers for results.json: per-env RMSE lists, means, per-joint RMSE, the tests."""
+    out = {}
+    for name, s in summary.items():
+        tot_m, tot_s = mean_std(s["object_total_mm"])
+        ax_m, ax_s = mean_std(s["object_axis_mm"])
+        out[name] = {
+            "sensor_source": s["sensor_source"],
+            "object_total_mm": {"mean": float(tot_m), "std": float(tot_s), "per_env": s["object_total_mm"].tolist()},
+            "object_axis_mm": {a: {"mean": float(ax_m[i]), "std": float(ax_s[i])} for i, a in enumerate(AXES)},
+            "joint_pos_rad": dict(zip(hand.JOINT_NAMES, s["joint_pos_rad"].round(5).tolist(), strict=True)),
+            "joint_vel_rad_s": dict(zip(hand.JOINT_NAMES, s["joint_vel_rad_s"].round(5).tolist(), strict=True)),
+            "joint_pos_mean_rad": float(s["joint_pos_rad"].mean()),
+            "joint_vel_mean_rad_s": float(s["joint_vel_rad_s"].mean()),
+            "input_pos_mean_rad": float(s["input_pos_rad"].mean()),
+            "input_vel_mean_rad_s": float(s["input_vel_rad_s"].mean()),
+        }
+    return {"models": out, "tests": tests}
+
+
+def evaluate(
+    models: Mapping[str, Path],
+    out_dir: Path,
+    envs: int = paper.RECON_ENVS,
+    seconds: float = 20.0,
+    cube_mm: int = 55,
+    seed: int = 0,
+    speed: float = 1.5,
+    driver: Path | None = None,
+    progress: bool = True,
+) -> dict:
+    """Roll out, score, test, plot.  Returns the numbers, markdown and figure paths."""
+    t0 = time.perf_counter()
+    run = rollout(models, envs, seconds, cube_mm, seed, speed, driver, progress)
+    summary = summarize(run)
+    tests = pairwise_tests({n: s["object_total_mm"] for n, s in summary.items()}) if len(summary) > 1 else []
+    out_dir.mkdir(parents=True, exist_ok=True)
+    env = min(PAPER_ENV, envs - 1)
+    figures = {
+        "tracking": plot_object_tracking(run, env, out_dir / "recon_xyz.png"),
+        "bars": plot_rmse_bars(summary, tests, out_dir / "recon_bar.png"),
+        "heatmap": plot_joint_heatmap(summary, out_dir / "joint_heatmap.png"),
+    }
+    result = to_json(summary, tests)
+    result.update(
+        {
+            "envs": envs,
+            "seconds": seconds,
+            "cube_mm": cube_mm,
+            "seed": seed,
+            "speed": speed,
+            "driver": run["driver"],
+            "driver_drops": run["driver_metrics"]["dc"],
+            "plot_env": env,
+            "figures": {k: str(v) for k, v in figures.items()},
+            "wall_s": round(time.perf_counter() - t0, 2),
+        }
+    )
+    result["markdown"] = markdown(result)
+    return result
+
+
+# ---------------------------------------------------------------------------------------------- figures
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+MODEL_COLORS = {"Transformer": "tab:orange", "MLP": "tab:blue", "LSTM": "tab:green"}
+
+
+def _color(name: str, i: int) -> str:
+    return MODEL_COLORS.get(name, f"C{i + 3}")
+
+
+def plot_object_tracking(run: dict, env: int, path: Path) -> Path:
+    """Truth (black) vs each model's reconstruction, x / y / z, for one representative env."""
+    from orca_lerobot.sim.model import CONTROL_DT
+
+    plt = _plt()
+    truth = run["truth"]["object_pos"][:, env] * 1000.0
+    t = np.arange(len(truth)) * CONTROL_DT
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for k, ax in enumerate(axes):
+        ax.plot(t, truth[:, k], color="black", lw=1.6, label="ground truth")
+        for i, (name, p) in enumerate(run["pred"].items()):
+            ax.plot(t, p["object_pos"][:, env, k] * 1000.0, color=_color(name, i), lw=1.0, label=name)
+        ax.set_ylabel(f"{AXES[k]} (mm)")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize=8, ncol=4)
+    axes[0].set_title(f"Object position reconstruction, env {env} (simulation)")
+    axes[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_rmse_bars(summary: dict, tests: list[dict], path: Path) -> Path:
+    """RMSE per axis and total, mean +- std over envs; stars: Bonferroni-corrected paired t-test vs the first model."""
+    plt = _plt()
+    names = list(summary)
+    groups = [*(a.upper() for a in AXES), "Total"]
+    width = 0.8 / max(1, len(names))
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    tops = {}
+    for i, name in enumerate(names):
+        s = summary[name]
+        vals = np.column_stack([s["object_axis_mm"], s["object_total_mm"]])
+        m, sd = mean_std(vals)
+        x = np.arange(len(groups)) + (i - (len(names) - 1) / 2) * width
+        ax.bar(x, m, width, yerr=sd, capsize=3, color=_color(name, i), label=name)
+        tops[name] = (x[-1], m[-1] + sd[-1])
+    ref = names[0]
+    for tst in tests:
+        if ref not in (tst["a"], tst["b"]):
+            continue
+        other = tst["b"] if tst["a"] == ref else tst["a"]
+        x, y = tops[other]
+        ax.annotate(tst["stars"], (x, y), ha="center", va="bottom", fontsize=10)
+    ax.set_xticks(np.arange(len(groups)), groups)
+    ax.set_ylabel("RMSE (mm)")
+    ax.set_title(f"Object position RMSE over {len(summary[ref]['object_total_mm'])} envs (stars: vs {ref})")
+    ax.legend(fontsize=8)
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def _joint_ticks() -> list[str]:
+    return [f"{i} {n.replace('_', ' ')}" for i, n in enumerate(hand.JOINT_NAMES)]
+
+
+def plot_joint_heatmap(summary: dict, path: Path) -> Path:
+    """Models x joints, clean position (rad) and velocity (rad/s) RMSE, joints grouped as in the paper."""
+    plt = _plt()
+    names = list(summary)
+    fig, axes = plt.subplots(2, 1, figsize=(12, 2.2 + 1.1 * len(names) * 2))
+    bounds = [max(hand.group_indices(g)) + 0.5 for g in hand.GROUPS[:-1]]
+    for ax, key, unit in zip(axes, ("joint_pos_rad", "joint_vel_rad_s"), ("rad", "rad/s"), strict=True):
+        grid = np.stack([summary[n][key] for n in names])
+        im = ax.imshow(grid, aspect="auto", cmap="viridis")
+        for (r, c), v in np.ndenumerate(grid):
+            ax.text(
+                c, r, f"{v:.3f}", ha="center", va="center", fontsize=6, color="white" if v < grid.max() / 2 else "k"
+            )
+        for b in bounds:
+            ax.axvline(b, color="white", lw=1.5)
+        ax.set_yticks(range(len(names)), names)
+        ax.set_xticks(range(hand.NUM_JOINTS), _joint_ticks(), rotation=60, ha="right", fontsize=7)
+        for g in hand.GROUPS:
+            idx = hand.group_indices(g)
+            ax.text(np.mean(idx), -0.55, GROUP_LABELS[g], ha="center", va="bottom", fontsize=8, weight="bold")
+        ax.set_title(f"Clean joint {'position' if unit == 'rad' else 'velocity'} RMSE ({unit})", pad=26)
+        fig.colorbar(im, ax=ax, fraction=0.02)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+# ---------------------------------------------------------------------------------------------- markdown
+def _ms(d: dict) -> str:
+    return f"{d['mean']:.2f} ± {d['std']:.2f}"
+
+
+def _paper_total(name: str) -> str:
+    m = paper.RECON_RMSE_MM.get(name)
+    return f"{m[0]:g} ± {m[1]:g}" if m else "—"
+
+
+def _fmt_p(p: float) -> str:
+    return "n/a" if not np.isfinite(p) else f"{p:.2e}" if p < 1e-3 else f"{p:.3f}"
+
+
+def markdown(result: dict) -> str:
+    """Tables (ours vs the paper's simulation numbers) and the comparison text, from the numbers."""
+    models = result["models"]
+    lines = [
+        "| Model | Source | Total RMSE (mm) | X (mm) | Y (mm) | Z (mm) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, m in models.items():
+        ax = m["object_axis_mm"]
+        lines.append(
+            f"| **{name}** | ours, simulation ({m['sensor_source']}) | {_ms(m['object_total_mm'])} | "
+            f"{_ms(ax['x'])} | {_ms(ax['y'])} | {_ms(ax['z'])} |"
+        )
+        px = paper.RECON_AXIS_MM["x"].get(name)
+        lines.append(f"| | paper, simulation | {_paper_total(name)} | {'—' if px is None else f'{px:g}'} | — | — |")
+    lines += [
+        "",
+        "| Comparison | mean diff (mm) | t | p (raw) | p (Bonferroni) | Cohen's d | |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for t in result["tests"]:
+        lines.append(
+            f"| {t['a']} vs {t['b']} | {t['mean_diff']:+.2f} | {t['t']:.2f} | {_fmt_p(t['p'])} | "
+            f"{_fmt_p(t['p_bonferroni'])} | {t['cohens_d']:+.2f} | {t['stars']} |"
+        )
+    lines += [
+        "",
+        "| Model | joint pos RMSE (rad) | joint vel RMSE (rad/s) | its input's pos / vel RMSE | paper pos / vel |",
+    ]
+    lines.append("|---|---|---|---|---|")
+    for name, m in models.items():
+        pp = paper.JOINT_RMSE.get(name)
+        lines.append(
+            f"| {name} | {m['joint_pos_mean_rad']:.3f} | {m['joint_vel_mean_rad_s']:.3f} | "
+            f"{m['input_pos_mean_rad']:.3f} / {m['input_vel_mean_rad_s']:.3f} | "
+            f"{'—' if pp is None else f'{pp["pos"]:.3f} / {pp["vel"]:.3f}'} |"
+        )
+    lines += ["", "Per group (mean over the group's joints, rad | rad/s):", ""]
+    lines.append("| Model | " + " | ".join(GROUP_LABELS[g] for g in hand.GROUPS) + " |")
+    lines.append("|---" * (1 + len(hand.GROUPS)) + "|")
+    for name, m in models.items():
+        gp = group_means(np.array(list(m["joint_pos_rad"].values())))
+        gv = group_means(np.array(list(m["joint_vel_rad_s"].values())))
+        lines.append(f"| {name} | " + " | ".join(f"{gp[g]:.3f} \\| {gv[g]:.3f}" for g in hand.GROUPS) + " |")
+    lines += ["", *(f"- {s}" for s in describe(result))]
+    return "\n".join(lines)
+
+
+def describe(result: dict) -> list[str]:
+    """Sentences that say what the numbers say, ours beside the paper's."""
+    models = result["models"]
+    if not models:
+        return []
+    total = {n: m["object_total_mm"]["mean"] for n, m in models.items()}
+    order = sorted(total, key=total.get)
+    out = [
+        f"In simulation the lowest object-position RMSE is {order[0]}'s ({total[order[0]]:.2f} mm); ranking: "
+        + " < ".join(f"{n} ({total[n]:.2f})" for n in order)
+        + "."
+    ]
+    paper_order = sorted((n for n in order if n in paper.RECON_RMSE_MM), key=lambda n: paper.RECON_RMSE_MM[n][0])
+    if len(paper_order) > 1:
+        same = [n for n in order if n in paper.RECON_RMSE_MM] == paper_order
+        out.append(f"The paper's ranking is {' < '.join(paper_order)}: ours is {'the same' if same else 'different'}.")
+    for t in result["tests"]:
+        lower = t["a"] if t["mean_diff"] < 0 else t["b"]
+        higher = t["b"] if lower == t["a"] else t["a"]
+        sig = "significant" if np.isfinite(t["p_bonferroni"]) and t["p_bonferroni"] < 0.05 else "not significant"
+        out.append(
+            f"{lower} beats {higher} ({total[lower]:.2f} vs {total[higher]:.2f} mm, "
+            f"{100 * (total[lower] - total[higher]) / total[higher]:+.1f} %): paired t-test p = "
+            f"{_fmt_p(t['p_bonferroni'])} after Bonferroni ({sig}), |d| = {abs(t['cohens_d']):.2f}."
+        )
+    axis = {n: {a: m["object_axis_mm"][a]["mean"] for a in AXES} for n, m in models.items()}
+    worst = {n: max(AXES, key=lambda a, n=n: axis[n][a]) for n in models}
+    out.append("Largest-error axis per model: " + ", ".join(f"{n}: {a.upper()}" for n, a in worst.items()) + ".")
+    jp = {n: m["joint_pos_mean_rad"] for n, m in models.items()}
+    best_j = min(jp, key=jp.get)
+    out.append(
+        f"Lowest mean clean-joint-position RMSE: {best_j} ({jp[best_j]:.3f} rad); "
+        + ", ".join(
+            f"{n} is {'below' if m['joint_pos_mean_rad'] < m['input_pos_mean_rad'] else 'not below'} the error of"
+            f" its raw {m['sensor_source']} input ({m['joint_pos_mean_rad']:.3f} vs {m['input_pos_mean_rad']:.3f} rad)"
+            for n, m in models.items()
+        )
+        + "."
+    )
+    return out

@@ -1,0 +1,136 @@
+"""The report: statistics with known answers, paper data consistency, and quick mode end to end."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orca_lerobot.eval import paper, reconstruction, tables, tracking
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+# ---------------------------------------------------------------------------------------------- statistics
+def test_paired_ttest_detects_a_clear_effect_and_not_noise():
+    rng = np.random.default_rng(0)
+    b = rng.normal(15.0, 4.0, 32)
+    a = b - 2.0 + rng.normal(0.0, 0.5, 32)  # every env 2 mm better, little spread
+    t, p = reconstruction.paired_ttest(a, b)
+    d = a - b
+    assert t == pytest.approx(d.mean() / (d.std(ddof=1) / np.sqrt(len(d))))
+    assert t < 0 and p < 1e-10
+    _, p_null = reconstruction.paired_ttest(b + rng.normal(0.0, 0.5, 32), b)
+    assert p_null > 0.01
+
+
+def test_cohens_d_of_a_known_shift():
+    rng = np.random.default_rng(1)
+    z = rng.normal(size=20)
+    z = (z - z.mean()) / z.std(ddof=1)  # mean 0, sample std 1 exactly
+    b = rng.normal(10.0, 3.0, 20)
+    assert reconstruction.cohens_d_paired(b + 2.0 + z, b) == pytest.approx(2.0)
+    assert reconstruction.cohens_d_paired(b, b + 2.0 + z) == pytest.approx(-2.0)
+    assert np.isnan(reconstruction.cohens_d_paired(b + 1.0, b))  # no spread: undefined
+
+
+def test_bonferroni_multiplies_by_the_comparisons_and_caps_at_one():
+    assert reconstruction.bonferroni(0.01, 3) == pytest.approx(0.03)
+    assert reconstruction.bonferroni(0.4, 3) == 1.0
+    assert reconstruction.bonferroni(0.2, 1) == pytest.approx(0.2)
+    rng = np.random.default_rng(2)
+    base = rng.normal(15.0, 4.0, 16)
+    per_env = {"Transformer": base, "LSTM": base + rng.normal(1, 1, 16), "MLP": base + rng.normal(3, 1, 16)}
+    tests = reconstruction.pairwise_tests(per_env)
+    assert [(t["a"], t["b"]) for t in tests] == [("Transformer", "LSTM"), ("Transformer", "MLP"), ("LSTM", "MLP")]
+    for t in tests:
+        assert t["p_bonferroni"] == pytest.approx(min(1.0, 3 * t["p"]))
+    assert tests[1]["stars"] == "***" and tests[1]["mean_diff"] < 0
+
+
+def test_rmse_on_synthetic_trajectories():
+    steps, envs = 400, 3
+    truth = np.random.default_rng(3).normal(0.0, 0.01, (steps, envs, 3))
+    out = reconstruction.position_rmse_mm(truth + np.array([0.003, 0.004, 0.0]), truth)  # a constant 3-4-0 mm offset
+    np.testing.assert_allclose(out["axis"], np.tile([3.0, 4.0, 0.0], (envs, 1)), atol=1e-9)
+    np.testing.assert_allclose(out["total"], 5.0, atol=1e-9)
+    t = np.arange(steps) / steps * 2 * np.pi * 4  # four whole periods of a 2 mm sine on x
+    wobble = np.zeros((steps, envs, 3))
+    wobble[..., 0] = 0.002 * np.sin(t)[:, None]
+    out = reconstruction.position_rmse_mm(truth + wobble, truth)
+    np.testing.assert_allclose(out["axis"][:, 0], 2.0 / np.sqrt(2), rtol=1e-9)
+    np.testing.assert_allclose(reconstruction.rmse(np.array([[1.0], [-1.0], [1.0], [-1.0]])), [1.0])
+
+
+def test_tracking_deviation_is_signed_and_in_degrees():
+    cmd = np.linspace(0.0, 1.0, 50)
+    dev = tracking.deviation_deg(cmd - np.deg2rad(2.0), cmd)
+    assert dev["rmse_deg"] == pytest.approx(2.0) and dev["mean_signed_deg"] == pytest.approx(-2.0)
+
+
+# ---------------------------------------------------------------------------------------------- paper data and text
+def test_paper_tables_are_consistent_with_the_papers_own_summaries():
+    assert paper.TABLE_I[55]["PT-Joint"]["rpm"] == (11.83, 0.52)
+    assert round(paper.TABLE_I[55]["PT-Joint"]["rpm"][0] / paper.TABLE_I[55]["Proprio-PPO"]["rpm"][0], 1) == 3.1
+    for sensor, by_w in paper.TABLE_II.items():  # the "Mean" rows are the means of the four windows
+        for metric in paper.METRICS:
+            assert np.mean([r[metric][0] for r in by_w.values()]) == pytest.approx(
+                paper.TABLE_II_MEAN[sensor][metric], abs=0.006
+            )
+    assert paper.TABLE_III["Transformer"] == paper.TABLE_II["PT-Motor"][10]  # the same policy
+    assert paper.RECON_RMSE_MM["Transformer"] == (13.70, 4.62)
+
+
+def test_missing_policies_are_not_trained_rows(tmp_path):
+    ev = tables.Evaluator(tables.EvalBudget(trials=1, seconds=0.1), progress=False)
+    out = tables.table_iii({"pt_motor": tmp_path / "pt_motor"}, ev)  # nothing there, the rest unnamed
+    md = out["markdown"][55]
+    assert md.count("not trained") == 4 and "paper, real hand" in md and "9.33 ± 0.63" in md
+    assert ev.cache == {} and tables.describe_table_iii(out) == []
+
+
+def test_comparison_text_follows_the_numbers():
+    def model(total: float) -> dict:
+        axis = {a: {"mean": total / 2, "std": 1.0} for a in reconstruction.AXES}
+        return {
+            "sensor_source": "motor",
+            "object_total_mm": {"mean": total, "std": 1.0},
+            "object_axis_mm": axis,
+            "joint_pos_mean_rad": 0.1,
+            "input_pos_mean_rad": 0.05,
+        }
+
+    result = {"models": {"Transformer": model(12.0), "LSTM": model(10.0)}, "tests": []}
+    result["tests"] = [{"a": "Transformer", "b": "LSTM", "mean_diff": 2.0, "p_bonferroni": 0.001, "cohens_d": 1.5}]
+    text = " ".join(reconstruction.describe(result))
+    assert "lowest object-position RMSE is LSTM's (10.00 mm)" in text
+    assert "LSTM beats Transformer (10.00 vs 12.00 mm" in text and "ours is different" in text
+
+
+# ---------------------------------------------------------------------------------------------- end to end
+def _make_report():
+    spec = importlib.util.spec_from_file_location("make_report", ROOT / "scripts" / "make_report.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_quick_report_end_to_end(tmp_path):
+    out = tmp_path / "report"
+    readme = _make_report().main(
+        ["--mode", "quick", "--out", str(out), "--policies", str(tmp_path / "no_policies"), "--no-progress"]
+    )
+    text = readme.read_text()
+    for title in ("## Table I", "## Table II", "## Table III", "reconstruction", "Joint command vs actual"):
+        assert title in text, title
+    assert "ours, simulation" in text and "paper, real hand" in text and "throwaway" in text
+    assert "not trained" not in text  # quick mode fills every missing policy
+    for png in ("recon_xyz", "recon_bar", "joint_heatmap", "tracking_joint_pos", "tracking_motor_pos"):
+        assert (out / f"{png}.png").stat().st_size > 1000, png
+        assert f"]({png}.png)" in text
+    results = json.loads((out / "results.json").read_text())
+    assert set(results["recon"]["models"]) == set(tables.RECON_MODELS)
+    assert len(results["recon"]["tests"]) == 3
+    assert set(results["tracking"]["deviation"]) == set(tracking.CONDITIONS)
+    assert "lerobot" in results["versions"] and "rsl-rl-lib" in results["versions"]

@@ -59,6 +59,13 @@ def test_sigkill_then_resume_loses_at_most_one_checkpoint_interval(tmp_path):
     assert torch.load(run / "checkpoint.pt", weights_only=False)["iter"] == saved + 2
     cfg = json.loads((run / "policy" / "config.json").read_text())
     assert cfg["type"] == "orca_rsl_rl_mlp" and cfg["iteration"] == saved + 2  # the last completed iteration
+    # shipping: weights, config, curve and a card with the measured numbers and their commands
+    from orca_lerobot.teacher.ship import ship
+
+    shipped = ship(run, tmp_path / "policies" / "teacher", trials=1, seconds=1.0)
+    card = (shipped / "README.md").read_text()
+    assert (shipped / "model.safetensors").exists() and (shipped / "learning_curve.csv").exists()
+    assert "| 55 mm |" in card and "| 65 mm |" in card and "orca-lerobot evaluate --policy" in card
     # without --resume an existing run is not overwritten
     r = subprocess.run(
         [CLI, "train-teacher", f"--run_dir={run}", "--max_iterations=1", *TINY],

@@ -53,5 +53,12 @@ class TrainConfig:
     # (every touch of the cube costs angular-acceleration penalty): ramp them in linearly over
     # this many iterations, as Isaac Lab's reward curricula do. 0 = full weight from the start.
     penalty_ramp_iterations: int = 1000
+    # Terms the ramp leaves at full weight: the angular-acceleration penalty is what makes shaking
+    # the cube (which r_mag pays for, whatever the direction) cost more than it earns.
+    penalty_ramp_exclude: list[str] = field(default_factory=lambda: ["smooth"])
+    # Start the actor's mean at the task's pre-grasp home pose (its last layer's bias, weights
+    # scaled down), not at the middle of the ROM where a zero output of the paper's absolute
+    # action mapping would put every joint: exploration then begins touching the cube.
+    init_at_home: bool = True
     torch_threads: int = 1
     quiet: bool = True  # one progress line per iteration instead of rsl_rl's block

@@ -22,6 +22,7 @@ import torch
 from rsl_rl.runners import OnPolicyRunner
 
 from orca_lerobot.eval.harness import format_metrics, run_trials, trial_sim_config
+from orca_lerobot.sim.task import PENALTY_TERMS
 from orca_lerobot.teacher.config import TrainConfig
 from orca_lerobot.teacher.policy import RslRlPolicy, actor_model_cfg, export_policy
 from orca_lerobot.teacher.vecenv import ACTOR_GROUPS, OrcaVecEnv
@@ -93,6 +94,7 @@ class TeacherRunner(OnPolicyRunner):
         self.last_eval: dict | None = None
         self.env_only_steps_per_s = float("nan")
         self.env.sim.penalty_scale = 0.0 if cfg.penalty_ramp_iterations > 0 else 1.0
+        self.env.sim.ramped_terms = tuple(t for t in PENALTY_TERMS if t not in cfg.penalty_ramp_exclude)
         self._wrap_logger()
 
     # ------------------------------------------------------------------ time and logging
@@ -206,6 +208,16 @@ class TeacherRunner(OnPolicyRunner):
         return True
 
 
+def init_actor_at_home(runner: TeacherRunner, env: OrcaVecEnv) -> None:
+    """Zero-ish weights and the home pose (normalized) as bias of the actor's output layer."""
+    from orca_lerobot import hand
+
+    last = runner.alg.get_policy().mlp[-1]
+    with torch.no_grad():
+        last.weight.mul_(0.01)
+        last.bias.copy_(torch.as_tensor(hand.joint_to_action(env.sim.home), dtype=torch.float32).clamp(-0.95, 0.95))
+
+
 def measure_env_only(env: OrcaVecEnv, seconds: float = 3.0) -> float:
     """Env steps/s with random actions, no learning: the baseline for the learning overhead."""
     n, t0, steps = env.num_envs, time.perf_counter(), 0
@@ -223,6 +235,8 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     env = OrcaVecEnv(cfg.sim, actor=cfg.actor)
     runner = TeacherRunner(env, cfg)
     run_dir = runner.run_dir
+    if cfg.init_at_home:
+        init_actor_at_home(runner, env)
     if resume and runner.resume():
         print(f"resumed {run_dir / CHECKPOINT} at iteration {runner.current_learning_iteration}", flush=True)
     elif (run_dir / CHECKPOINT).exists():

@@ -1,0 +1,11 @@
+# Extero-PPO baseline: proprioception plus the object pose as a camera pipeline gives it (noise,
+# 2 control steps of latency, 10% lost frames: orca_lerobot/teacher/vecenv.py CameraPoseModel).
+actor: extero
+run_dir: runs/extero_ppo
+sim:
+  num_envs: 256
+  cube_size_mm: 55
+  nthread: 1
+  seed: 2
+checkpoint_minutes: 3.0
+eval_interval: 50

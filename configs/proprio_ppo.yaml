@@ -1,0 +1,11 @@
+# Proprio-PPO baseline: the actor sees joint sensors (position, velocity), previous action and
+# command, and the goal; no object state. Critic as the teacher's (privileged). Same budget rules.
+actor: proprio
+run_dir: runs/proprio_ppo
+sim:
+  num_envs: 256
+  cube_size_mm: 55
+  nthread: 1
+  seed: 1
+checkpoint_minutes: 3.0
+eval_interval: 50

@@ -1,0 +1,83 @@
+"""``orca-lerobot ship-policy``: a PPO run's exported policy into ``policies/<name>`` with its card.
+
+The card holds only measured numbers: the paper's protocol (3 trials x 60 s, +1.5 rad/s about z)
+on the 55 mm and 65 mm cubes, run here, the learning curve, the training budget and the commands
+that made each number.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+from orca_lerobot.eval.evaluate import evaluate_policy
+from orca_lerobot.eval.harness import format_metrics
+
+TITLES = {"teacher": "Teacher (privileged PPO)", "proprio": "Proprio-PPO", "extero": "Extero-PPO"}
+CONFIGS = {
+    "teacher": "configs/teacher.yaml",
+    "proprio": "configs/proprio_ppo.yaml",
+    "extero": "configs/extero_ppo.yaml",
+}
+
+
+def ship(run_dir: str | Path, out: str | Path, trials: int = 3, seconds: float = 60.0, seed: int = 0) -> Path:
+    run_dir, out = Path(run_dir), Path(out)
+    src = run_dir / "policy"
+    if not (src / "config.json").is_file():
+        raise FileNotFoundError(f"{src}/config.json not found: train (or resume) the run so that it exports")
+    out.mkdir(parents=True, exist_ok=True)
+    for f in ("config.json", "model.safetensors"):
+        shutil.copy2(src / f, out / f)
+    for f in ("learning_curve.csv", "throughput.json"):
+        if (run_dir / f).exists():
+            shutil.copy2(run_dir / f, out / f)
+    cfg = json.loads((out / "config.json").read_text())
+    results = {}
+    for cube in (55, 65):
+        results[cube] = evaluate_policy(
+            out, cube_size_mm=cube, trials=trials, seconds=seconds, seed=seed, speed=1.5, progress=False
+        )
+    (out / "eval.json").write_text(json.dumps(results, indent=2) + "\n")
+    (out / "README.md").write_text(card(out, run_dir, cfg, results, trials, seconds, seed))
+    return out
+
+
+def card(out: Path, run_dir: Path, cfg: dict, results: dict, trials: int, seconds: float, seed: int) -> str:
+    actor = cfg["actor"]
+    tc = cfg.get("train_config", {})
+    lines = [
+        f"# {TITLES.get(actor, actor)}: ORCA v1 cube rotation about z (MuJoCo)",
+        "",
+        f"rsl_rl PPO actor (MLP {tc.get('ppo', {}).get('actor_hidden_dims')}, ELU, empirical observation "
+        f"normalization), observation groups {list(cfg['group_dims'])} ({sum(cfg['group_dims'].values())}-D).",
+        f"Trained {cfg['iteration'] + 1} iterations, {cfg['env_steps'] / 1e6:.1f}M env steps, "
+        f"{cfg['wall_minutes']:.0f} min on 2 CPU cores (config: `{run_dir}`; curve: `learning_curve.csv`).",
+        "",
+        f"## Evaluation (simulation; deterministic actions, {trials} trials x {seconds:g} s, +1.5 rad/s about +z, "
+        f"domain randomization and sensor models on, seed {seed})",
+        "",
+        "| cube | RPM | RA (%) | DFSR (%) | DC |",
+        "|---|---|---|---|---|",
+    ]
+    for cube, r in results.items():
+
+        def c(k: str) -> str:
+            return f"{r[k]['mean']:.2f} ± {r[k]['std']:.2f}"
+
+        lines.append(f"| {cube} mm | {c('rpm')} | {c('ra')} | {c('dfsr')} | {c('dc')} |")
+    lines += [
+        "",
+        "Commands:",
+        "",
+        "```bash",
+        f"orca-lerobot evaluate --policy {out} --cube 55 --trials {trials} --seconds {seconds:g} --seed {seed}",
+        f"orca-lerobot evaluate --policy {out} --cube 65 --trials {trials} --seconds {seconds:g} --seed {seed}",
+        f"orca-lerobot train-teacher --config {CONFIGS[actor]} --run_dir={run_dir} --resume  # continue training",
+        "```",
+        "",
+        "Summary: " + "; ".join(f"{cube} mm: {format_metrics(r)}" for cube, r in results.items()),
+        "",
+    ]
+    return "\n".join(lines)

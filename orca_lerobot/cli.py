@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import sys
 from pathlib import Path
 
@@ -32,7 +33,7 @@ def cmd_train_teacher(args: argparse.Namespace, rest: list[str]) -> None:
 def cmd_collect(args: argparse.Namespace, rest: list[str]) -> None:
     from orca_lerobot.data.collect import CollectConfig, collect
 
-    result = collect(_parse(CollectConfig, args.config, rest))
+    result = collect(_parse(CollectConfig, args.config, rest), command=args.command_line)
     print(json.dumps(result))
     print(
         f"dataset: {result['root']}  (train: lerobot-train --policy.type=pt --dataset.repo_id=... "
@@ -50,6 +51,12 @@ def cmd_to_schema(args: argparse.Namespace, rest: list[str]) -> None:
     from orca_lerobot.data.convert import to_schema
 
     print(f"dataset: {to_schema(args.src, args.out, args.repo_id, overwrite=args.overwrite)}")
+
+
+def cmd_ship_policy(args: argparse.Namespace, rest: list[str]) -> None:
+    from orca_lerobot.teacher.ship import ship
+
+    print(f"shipped: {ship(args.run, args.out, trials=args.trials, seconds=args.seconds, seed=args.seed)}")
 
 
 def cmd_evaluate(args: argparse.Namespace, rest: list[str]) -> None:
@@ -76,11 +83,45 @@ def cmd_ingest_mcap(args: argparse.Namespace, rest: list[str]) -> None:
 
     cfg = _parse(McapIngestConfig, args.config, rest)
     try:
-        out = ingest_mcap(args.bags, args.out, cfg, overwrite=args.overwrite)
+        out = ingest_mcap(args.bags, args.out, cfg, overwrite=args.overwrite, command=args.command_line)
     except (McapIngestError, DatasetExistsError) as exc:
         raise SystemExit(f"ingest-mcap: {exc}") from None
     from orca_lerobot.data.writer import read_episode_info
 
+    episodes = read_episode_info(out)
+    print(json.dumps({"dataset": str(out), "episodes": len(episodes), "frames": sum(e["length"] for e in episodes)}))
+
+
+def cmd_validate_dataset(args: argparse.Namespace, rest: list[str]) -> None:
+    from orca_lerobot.data.validate import validate_dataset
+
+    problems = validate_dataset(args.path, repo_id=args.repo_id, expect=args.expect, load=not args.no_load)
+    for p in problems:
+        print(p)
+    if problems:
+        raise SystemExit(f"validate-dataset: {args.path}: {len(problems)} problem(s)")
+    print(f"validate-dataset: {args.path}: OK")
+
+
+def cmd_push_dataset(args: argparse.Namespace, rest: list[str]) -> None:
+    from orca_lerobot.data.hub import HubUnavailableError, push_dataset
+    from orca_lerobot.data.validate import ValidationError
+
+    try:
+        url = push_dataset(args.path, args.repo_id, private=args.private, license=args.license)
+    except (HubUnavailableError, ValidationError, FileNotFoundError, ValueError) as exc:
+        raise SystemExit(f"push-dataset: {exc}") from None
+    print(f"pushed: {url}")
+
+
+def cmd_aggregate_datasets(args: argparse.Namespace, rest: list[str]) -> None:
+    from orca_lerobot.data.aggregate import AggregateError, aggregate
+    from orca_lerobot.data.writer import DatasetExistsError, read_episode_info
+
+    try:
+        out = aggregate(args.sources, args.out, args.repo_id, overwrite=args.overwrite, command=args.command_line)
+    except (AggregateError, DatasetExistsError) as exc:
+        raise SystemExit(f"aggregate-datasets: {exc}") from None
     episodes = read_episode_info(out)
     print(json.dumps({"dataset": str(out), "episodes": len(episodes), "frames": sum(e["length"] for e in episodes)}))
 
@@ -98,7 +139,7 @@ def main(argv: list[str] | None = None) -> None:
     p.set_defaults(func=cmd_train_pt)
 
     p = sub.add_parser("collect", help="policy rollouts (teacher, student, DAgger mixture) -> LeRobot dataset")
-    p.add_argument("--config", help="draccus YAML, e.g. configs/collect_teacher.yaml")
+    p.add_argument("--config", help="draccus YAML, e.g. datasets/recipes/teacher_55mm.yaml")
     p.set_defaults(func=cmd_collect)
 
     p = sub.add_parser("to-schema", help="a lerobot-record/-rollout dataset of an ORCA robot -> the shared schema")
@@ -107,6 +148,14 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--repo-id", default="local/orca_recording")
     p.add_argument("--overwrite", action="store_true")
     p.set_defaults(func=cmd_to_schema)
+
+    p = sub.add_parser("ship-policy", help="a PPO run's policy -> policies/<name>, evaluated, with its model card")
+    p.add_argument("--run", required=True, help="the run_dir of train-teacher")
+    p.add_argument("--out", required=True, help="e.g. policies/teacher")
+    p.add_argument("--trials", type=int, default=3)
+    p.add_argument("--seconds", type=float, default=60.0)
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=cmd_ship_policy)
 
     p = sub.add_parser("evaluate", help="the paper's protocol: RPM, RA, DFSR, DC (mean ± std)")
     p.add_argument("--policy", required=True, help="a policy folder (PPO or LeRobot pretrained_model)")
@@ -127,7 +176,29 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--overwrite", action="store_true", help="replace an existing dataset at --out")
     p.set_defaults(func=cmd_ingest_mcap)
 
+    p = sub.add_parser("validate-dataset", help="schema, values, timestamps, episodes, sidecar, LeRobot load; exit 1")
+    p.add_argument("path", help="the dataset folder")
+    p.add_argument("--repo-id", help="the repo id to load it under (default: local/<folder name>)")
+    p.add_argument("--expect", choices=("sim", "real"), help="sim: every privileged key; real: object pose at most")
+    p.add_argument("--no-load", action="store_true", help="skip the LeRobotDataset load")
+    p.set_defaults(func=cmd_validate_dataset)
+
+    p = sub.add_parser("push-dataset", help="a dataset (validated, with its card) to the Hugging Face Hub")
+    p.add_argument("path", help="the dataset folder")
+    p.add_argument("--repo-id", required=True, help="user/name or org/name")
+    p.add_argument("--private", action="store_true")
+    p.add_argument("--license", help="the card's license (default apache-2.0, as LeRobot's push_to_hub)")
+    p.set_defaults(func=cmd_push_dataset)
+
+    p = sub.add_parser("aggregate-datasets", help="datasets (DAgger rounds) -> one dataset, sidecars merged")
+    p.add_argument("sources", nargs="+", metavar="SRC", help="dataset folders, in the order their episodes go")
+    p.add_argument("--out", required=True, help="the dataset folder to write")
+    p.add_argument("--repo-id", required=True, help="the aggregated dataset's repo id")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing dataset at --out")
+    p.set_defaults(func=cmd_aggregate_datasets)
+
     args, rest = parser.parse_known_args(argv)
+    args.command_line = shlex.join(["orca-lerobot", *(sys.argv[1:] if argv is None else argv)])
     if rest and args.command not in {"train-teacher", "collect", "ingest-mcap", "train-pt"}:
         parser.error(f"unrecognized arguments: {' '.join(rest)}")
     args.func(args, rest)

@@ -147,8 +147,10 @@ def plot(results: dict[str, dict], curve: Path, png: Path) -> None:
 
 
 def report(cfg: DemoConfig, data: dict, origin: str, results: dict, seconds: dict) -> Path:
+    from orca_lerobot.eval.harness import mean_pm_std
+
     def cell(r: dict | None, k: str) -> str:
-        return "not shipped" if r is None else f"{r[k]['mean']:.2f} ± {r[k]['std']:.2f}"
+        return "not shipped" if r is None else mean_pm_std(r, k)
 
     lines = [
         "# orca-lerobot demo (simulation)",

@@ -3,8 +3,8 @@
 #  - lr 1e-4: ten times the paper's, because the budget allows about a tenth of its sample passes;
 #  - steps 1500: about 25 minutes at the ~250 samples/s measured here (scripts/bench_pt.py).
 dataset:
-  repo_id: local/orca_teacher_rollouts
-  root: outputs/datasets/orca_teacher_rollouts
+  repo_id: local/orca_teacher_55mm
+  root: outputs/datasets/orca_teacher_55mm
 policy:
   type: pt
   sensor_source: joint

@@ -1,8 +1,8 @@
 # lerobot-train --config_path=configs/pt/pt_joint_w6.yaml   (or: orca-lerobot train-pt --config_path=...)
 # The paper's student training: batch 256, lr 1e-5, weight decay 0.01, 6000 steps.
 dataset:
-  repo_id: local/orca_teacher_rollouts
-  root: outputs/datasets/orca_teacher_rollouts
+  repo_id: local/orca_teacher_55mm
+  root: outputs/datasets/orca_teacher_55mm
 policy:
   type: pt
   sensor_source: joint

@@ -31,8 +31,8 @@ class CollectConfig:
     labeler: str | None = None  # a PPO policy folder; default: the actor labels itself
     beta: float = 0.0  # probability per step that the labeler's action is executed (DAgger mixture)
     episodes: int = 16
-    repo_id: str = "local/orca_teacher_rollouts"
-    root: str = "outputs/datasets/orca_teacher_rollouts"
+    repo_id: str = "local/orca_teacher_55mm"
+    root: str = "outputs/datasets/orca_teacher_55mm"
     overwrite: bool = False
     min_episode_steps: int = 20  # shorter episodes (an early drop) are not written
     sim: SimConfig = field(default_factory=lambda: SimConfig(num_envs=64, nthread=0))
@@ -83,7 +83,8 @@ def episode_info(env, i: int, cfg: CollectConfig, episode_seed: int) -> dict:
     }
 
 
-def collect(cfg: CollectConfig) -> dict:
+def collect(cfg: CollectConfig, command: str | None = None) -> dict:
+    """Roll out, write the dataset and its card (``command``: the command line, for the card)."""
     from orca_lerobot.eval.evaluate import load_policy
     from orca_lerobot.teacher.vecenv import OrcaVecEnv
 
@@ -142,7 +143,7 @@ def collect(cfg: CollectConfig) -> dict:
     if written == 0:
         writer.abort()
         raise RuntimeError("no episode was completed: nothing written")
-    root = writer.finalize()
+    root = writer.finalize(card_info={"tool": "orca-lerobot collect", "command": command, "config": cfg})
     seconds = time.perf_counter() - t0
     return {
         "root": str(root),

@@ -532,9 +532,14 @@ def expand_bags(bags: list[str | Path]) -> list[Path]:
 
 
 def ingest_mcap(
-    bags: list[str | Path], out: str | Path, cfg: McapIngestConfig | None = None, overwrite: bool = False
+    bags: list[str | Path],
+    out: str | Path,
+    cfg: McapIngestConfig | None = None,
+    overwrite: bool = False,
+    command: str | None = None,
 ) -> Path:
-    """Bags to one dataset at ``out``: every bag is checked before anything is written."""
+    """Bags to one dataset at ``out``: every bag is checked before anything is written (``command``:
+    the command line, for the dataset card)."""
     from orca_lerobot.data.writer import DatasetExistsError, OrcaDatasetWriter
 
     cfg = cfg or McapIngestConfig()
@@ -557,7 +562,7 @@ def ingest_mcap(
     try:
         for ep in episodes:
             writer.add_episode(ep.frames, ep.task, ep.info)
-        return writer.finalize()
+        return writer.finalize(card_info={"tool": "orca-lerobot ingest-mcap", "command": command, "config": cfg})
     except BaseException:
         writer.abort()
         raise

@@ -4,6 +4,11 @@ LeRobot 0.6.1's ``DatasetWriter._save_episode_data`` runs ``embed_images`` (a ro
 ``datasets.map``) on every episode, images or not: 3 ms per frame, a ceiling of about 300
 frames/s.  ``StateDatasetWriter`` subclasses it and, for datasets without images or videos,
 builds the same Arrow table directly; the chunk/file bookkeeping is LeRobot's, line for line.
+Its ``save_episode`` is LeRobot's for state-only data with three per-frame costs taken out (a
+pandas task lookup per frame, ``np.stack`` over rows, and per-column histogram statistics:
+``episode_stats`` gives LeRobot's ``compute_episode_stats`` values bit for bit, vectorized), and
+``info.json``/``stats.json``, which LeRobot rewrites whole after every episode, written once by
+``finalize`` (the running totals and stats are LeRobot's, updated as it updates them).
 
 A dataset is written beside its destination (``<root>.partial``) and moved into place only after
 ``finalize()``: an interrupted or failed write never leaves a folder that looks complete.
@@ -20,16 +25,74 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
+from lerobot.datasets.compute_stats import (
+    DEFAULT_QUANTILES,
+    RunningQuantileStats,
+    aggregate_stats,
+    get_feature_stats,
+)
 from lerobot.datasets.dataset_writer import DatasetWriter
-from lerobot.datasets.feature_utils import get_hf_features_from_features
-from lerobot.datasets.io_utils import get_file_size_in_mb
+from lerobot.datasets.feature_utils import get_hf_features_from_features, validate_episode_buffer
+from lerobot.datasets.io_utils import get_file_size_in_mb, write_info, write_stats
 from lerobot.datasets.utils import update_chunk_file_indices
+from lerobot.utils.utils import flatten_dict
 
 from orca_lerobot.data import schema
 
 
 class StateDatasetWriter(DatasetWriter):
     """LeRobot's writer, minus the per-frame image embedding that state-only data does not need."""
+
+    def save_episode(self, episode_data: dict | None = None, parallel_encoding: bool = True) -> None:
+        """LeRobot's ``save_episode`` for a whole state-only episode, minus its per-frame Python."""
+        if episode_data is None or self._meta.image_keys or self._meta.video_keys:
+            return super().save_episode(episode_data, parallel_encoding)
+        buffer = episode_data
+        validate_episode_buffer(buffer, self._meta.total_episodes, self._meta.features)
+        length = buffer.pop("size")
+        tasks = buffer.pop("task")
+        episode_tasks = list(set(tasks))
+        episode_index = buffer["episode_index"]
+        buffer["index"] = np.arange(self._meta.total_frames, self._meta.total_frames + length)
+        buffer["episode_index"] = np.full((length,), episode_index)
+        self._meta.save_episode_tasks(episode_tasks)
+        task_index = {task: self._meta.get_task_index(task) for task in episode_tasks}
+        buffer["task_index"] = np.array([task_index[task] for task in tasks])
+        for key, ft in self._meta.features.items():
+            if key in ("index", "episode_index", "task_index"):
+                continue
+            values = buffer[key]
+            values = values if isinstance(values, np.ndarray) else np.stack(values)  # stacking rows: a copy
+            if tuple(ft["shape"]) == (1,) and ft["dtype"] != "string":
+                values = values.reshape(length)
+            buffer[key] = values
+        ep_stats = episode_stats(buffer, self._meta.features)
+        ep_metadata = self._save_episode_data(buffer)
+        self._save_episode_meta(episode_index, length, episode_tasks, ep_stats, ep_metadata)
+
+    def _save_episode_meta(
+        self, episode_index: int, length: int, tasks: list[str], ep_stats: dict, ep_metadata: dict
+    ) -> None:
+        """``LeRobotDatasetMetadata.save_episode`` but for its info.json and stats.json writes."""
+        meta = self._meta
+        episode_dict = {"episode_index": episode_index, "tasks": tasks, "length": length}
+        episode_dict.update(ep_metadata)
+        episode_dict.update(flatten_dict({"stats": ep_stats}))
+        meta._save_episode_metadata(episode_dict)
+        meta.info.total_episodes += 1
+        meta.info.total_frames += length
+        meta.info.total_tasks = len(meta.tasks)
+        meta.info.splits = {"train": f"0:{meta.info.total_episodes}"}
+        meta.stats = aggregate_stats([meta.stats, ep_stats]) if meta.stats is not None else ep_stats
+        self._meta_unwritten = True
+
+    def finalize(self) -> None:
+        """info.json and stats.json as LeRobot leaves them after the last episode, then LeRobot's finalize."""
+        if getattr(self, "_meta_unwritten", False):
+            write_info(self._meta.info, self._meta.root)
+            write_stats(self._meta.stats, self._meta.root)
+            self._meta_unwritten = False
+        super().finalize()
 
     def _save_episode_data(self, episode_buffer: dict) -> dict:
         if self._meta.image_keys or self._meta.video_keys:
@@ -80,6 +143,84 @@ class StateDatasetWriter(DatasetWriter):
         self._latest_episode = {**ep_dict, **metadata}
         self._recorded_frames += ep_num_frames
         return metadata
+
+
+_BINS = RunningQuantileStats()._num_quantile_bins  # LeRobot's histogram resolution (5000)
+
+
+def episode_stats(buffer: dict, features: dict) -> dict[str, dict[str, np.ndarray]]:
+    """``compute_episode_stats`` for numeric features, the same values and dtypes."""
+    return {k: vector_stats(v) for k, v in buffer.items() if features[k]["dtype"] not in ("string", "language")}
+
+
+def vector_stats(array: np.ndarray, quantiles: list[float] | None = None) -> dict[str, np.ndarray]:
+    """``get_feature_stats(array, axis=0, keepdims=array.ndim == 1)`` for (T,) or (T, d) arrays, all
+    columns at once: one histogram of 5000 bins per column as ``RunningQuantileStats`` builds it, and
+    its quantiles interpolated within a bin, in the same float arithmetic."""
+    quantiles = DEFAULT_QUANTILES if quantiles is None else quantiles
+    if array.shape[0] < 2 or array.ndim > 2:
+        return get_feature_stats(array, axis=0, keepdims=array.ndim == 1, quantile_list=quantiles)
+    x = array.reshape(-1, 1) if array.ndim == 1 else array
+    x = x.astype(np.result_type(x.dtype, np.float32), copy=False)
+    count, d = x.shape
+    lo, hi = np.min(x, axis=0), np.max(x, axis=0)
+    mean, mean_sq = np.mean(x, axis=0), np.mean(x**2, axis=0)
+    # one linspace per column, with scalar ends, as LeRobot (a vectorized linspace rounds differently)
+    edges = np.stack([np.linspace(lo[i] - 1e-10, hi[i] + 1e-10, _BINS + 1) for i in range(d)])
+    bins = _histogram_bins(x, edges)
+    if bins is None:
+        return get_feature_stats(array, axis=0, keepdims=array.ndim == 1, quantile_list=quantiles)
+    inside = (bins >= 0) & (bins < _BINS)
+    hist = np.bincount((bins + np.arange(d) * _BINS)[inside], minlength=d * _BINS).reshape(d, _BINS)
+    cum = np.cumsum(hist.astype(np.float64), axis=1)
+    stats = {
+        "min": lo.copy(),
+        "max": hi.copy(),
+        "mean": mean.copy(),
+        "std": np.sqrt(np.maximum(0, mean_sq - mean**2)),
+        "count": np.array([count]),
+    }
+    targets = [q * count for q in quantiles]
+    at = np.stack([np.searchsorted(cum[i], targets) for i in range(d)], axis=1)  # (quantile, column)
+    for q, target, i in zip(quantiles, targets, at, strict=True):
+        stats[f"q{int(q * 100):02d}"] = _quantile(cum, edges, target, i)
+    if array.ndim == 1:
+        stats = {k: v if k == "count" else v.reshape(1) for k, v in stats.items()}
+    return stats
+
+
+def _histogram_bins(x: np.ndarray, edges: np.ndarray) -> np.ndarray | None:
+    """Each value's bin as ``np.histogram(x[:, i], bins=edges[i])`` counts it (-1 or _BINS: outside):
+    a linear estimate, moved until ``edges[b] <= x < edges[b + 1]`` holds (the last bin is closed)."""
+    first, last = edges[:, 0], edges[:, -1]
+    span = (last - first).astype(np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        estimate = np.where(span > 0, np.floor((x - first) / np.where(span > 0, span, 1.0) * _BINS), _BINS - 1)
+    b = np.clip(estimate, -1, _BINS).astype(np.intp)
+    cols = np.broadcast_to(np.arange(x.shape[1]), x.shape)
+    for _ in range(8):
+        down = (b >= 0) & (x < edges[cols, np.clip(b, 0, _BINS)])
+        up = (b < _BINS) & (x >= edges[cols, np.clip(b + 1, 0, _BINS)])
+        if not (down.any() or up.any()):
+            b[(b == _BINS) & (x == last)] = _BINS - 1
+            return b
+        b = b - down + up
+    return None  # not settled: the caller falls back to LeRobot's own
+
+
+def _quantile(cum: np.ndarray, edges: np.ndarray, target: float, at: np.ndarray) -> np.ndarray:
+    """``RunningQuantileStats._compute_single_quantile`` for every column; its dtype too (float32 when
+    every column is a bare float32 bin edge)."""
+    rows = np.arange(len(cum))
+    safe = np.clip(at, 1, _BINS - 1)
+    before = cum[rows, safe - 1]
+    in_bin = cum[rows, safe] - before
+    low, high = edges[rows, safe], edges[rows, safe + 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inside = low + (target - before) / in_bin * (high - low)
+    value = np.where(at == 0, edges[:, 0], np.where(at >= _BINS, edges[:, -1], np.where(in_bin == 0, low, inside)))
+    bare_edge = (at == 0) | (at >= _BINS) | (in_bin == 0)
+    return value.astype(np.float32) if bare_edge.all() and edges.dtype == np.float32 else value
 
 
 def _arrow_column(values) -> pa.Array:
@@ -156,11 +297,17 @@ class OrcaDatasetWriter:
         self.episode_info.append({"episode_index": self.num_episodes, "length": length, "task": task, **(info or {})})
         self.num_frames += length
 
-    def finalize(self) -> Path:
+    def finalize(self, card_info: dict | None = None) -> Path:
+        """Close the dataset, write the sidecar and, with ``card_info`` (``command``, ``config``: how it
+        was made), the dataset card README.md; then move it into place."""
         self.dataset.finalize()
         with (self.partial / schema.EPISODE_INFO).open("w") as f:
             for row in self.episode_info:
                 f.write(json.dumps(row) + "\n")
+        if card_info is not None:
+            from orca_lerobot.data.card import write_card
+
+            write_card(self.partial, self.dataset.repo_id, **card_info)
         if self.root.exists():
             shutil.rmtree(self.root)
         self.partial.rename(self.root)

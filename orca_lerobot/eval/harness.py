@@ -64,8 +64,11 @@ def run_trials(policy: BatchPolicy, cfg: SimConfig, progress: bool = False) -> d
     return out
 
 
-def format_metrics(result: dict) -> str:
-    def f(k: str, unit: str = "") -> str:
-        return f"{result[k]['mean']:.2f} ± {result[k]['std']:.2f}{unit}"
+def mean_pm_std(result: dict, key: str) -> str:
+    """``12.00 ± 0.50`` for one metric of a ``run_trials`` result."""
+    return f"{result[key]['mean']:.2f} ± {result[key]['std']:.2f}"
 
-    return f"RPM {f('rpm')} | RA {f('ra', '%')} | DFSR {f('dfsr', '%')} | DC {f('dc')}"
+
+def format_metrics(result: dict) -> str:
+    m = {k: mean_pm_std(result, k) for k in ("rpm", "ra", "dfsr", "dc")}
+    return f"RPM {m['rpm']} | RA {m['ra']}% | DFSR {m['dfsr']}% | DC {m['dc']}"

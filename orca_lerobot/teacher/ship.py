@@ -12,7 +12,7 @@ import shutil
 from pathlib import Path
 
 from orca_lerobot.eval.evaluate import evaluate_policy
-from orca_lerobot.eval.harness import format_metrics
+from orca_lerobot.eval.harness import format_metrics, mean_pm_std
 
 TITLES = {"teacher": "Teacher (privileged PPO)", "proprio": "Proprio-PPO", "extero": "Extero-PPO"}
 CONFIGS = {
@@ -62,11 +62,7 @@ def card(out: Path, run_dir: Path, cfg: dict, results: dict, trials: int, second
         "|---|---|---|---|---|",
     ]
     for cube, r in results.items():
-
-        def c(k: str) -> str:
-            return f"{r[k]['mean']:.2f} ± {r[k]['std']:.2f}"
-
-        lines.append(f"| {cube} mm | {c('rpm')} | {c('ra')} | {c('dfsr')} | {c('dc')} |")
+        lines.append(f"| {cube} mm | " + " | ".join(mean_pm_std(r, k) for k in ("rpm", "ra", "dfsr", "dc")) + " |")
     lines += [
         "",
         "Commands:",

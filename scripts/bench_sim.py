@@ -3,7 +3,8 @@
 * raw physics: ``mj_step`` on one MjData per core (processes), random joint targets every
   control step, the cube re-placed when it falls: the limit of this model on these cores;
 * the batched env (observations, rewards, sensors, resets) at N = 64 and 256, random actions;
-* orca_sim's official mesh model stepped the same way at 120 Hz.
+* orca_sim's official mesh model, mounted palm up as ours with the same cube, stepped the same way
+  at 120 Hz.
 
 Ratios are against the raw physics measured in the same run.
 """
@@ -23,29 +24,47 @@ import numpy as np
 
 from orca_lerobot import hand
 from orca_lerobot.sim.batch import CubeRotationBatch, SimConfig, default_threads
-from orca_lerobot.sim.model import DECIMATION, PHYSICS_DT, ModelConfig, build_model, joint_qpos_addr, palm_top
+from orca_lerobot.sim.model import (
+    DECIMATION,
+    MOUNT_POS,
+    MOUNT_ROT,
+    PHYSICS_DT,
+    ModelConfig,
+    mat_to_quat,
+    build_model,
+    cube_mass,
+    palm_top,
+)
+
+
+def mesh_model_with_cube() -> mujoco.MjModel:
+    """orca_sim's MJCF (meshes) on our palm-up mount, with our 55 mm cube: the same scene."""
+    scene = Path(importlib.util.find_spec("orca_sim").origin).parent / "scene_right.xml"
+    child = mujoco.MjSpec.from_file(str(scene))
+    spec = mujoco.MjSpec()
+    spec.option.timestep = PHYSICS_DT
+    mount = spec.worldbody.add_body(name="mount", pos=MOUNT_POS, quat=mat_to_quat(MOUNT_ROT))
+    mount.add_frame().attach_body(child.body("right_tower"), "mesh_", "")
+    cube = spec.worldbody.add_body(name="cube", pos=[-0.01, 0.015, 0.06])
+    cube.add_freejoint(name="cube")
+    cube.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.0275] * 3, mass=cube_mass(55))
+    return spec.compile()
 
 
 def _raw_worker(args: tuple[str, float, int]) -> int:
     which, seconds, seed = args
-    if which == "ours":
-        m = build_model(ModelConfig(cube_size_mm=55))
-        cube = m.jnt_qposadr[m.joint("cube").id]
-        floor = palm_top(m)
-    else:
-        scene = Path(importlib.util.find_spec("orca_sim").origin).parent / "scene_right.xml"
-        m = mujoco.MjModel.from_xml_path(str(scene))
-        m.opt.timestep = PHYSICS_DT
-        cube, floor = None, 0.0
+    m = build_model(ModelConfig(cube_size_mm=55)) if which == "ours" else mesh_model_with_cube()
+    cube = m.jnt_qposadr[m.joint("cube").id]
+    floor = palm_top(build_model(ModelConfig(cube_size_mm=55)))
+    hand_q = np.array([m.jnt_qposadr[j] for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE])
     d = mujoco.MjData(m)
     rng = np.random.default_rng(seed)
     lo, hi = m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1]
 
     def place() -> None:
         mujoco.mj_resetData(m, d)
-        if cube is not None:
-            d.qpos[joint_qpos_addr(m)] = 0.3
-            d.qpos[cube : cube + 3] = [-0.01, 0.015, floor + 0.03]
+        d.qpos[hand_q] = np.clip(0.3, m.jnt_range[:, 0][m.jnt_type == 3], m.jnt_range[:, 1][m.jnt_type == 3])
+        d.qpos[cube : cube + 3] = [-0.01, 0.015, floor + 0.03]
 
     place()
     steps, t0 = 0, time.perf_counter()
@@ -54,7 +73,7 @@ def _raw_worker(args: tuple[str, float, int]) -> int:
         for _ in range(DECIMATION):
             mujoco.mj_step(m, d)
         steps += DECIMATION
-        if cube is not None and d.qpos[cube + 2] < floor:
+        if d.qpos[cube + 2] < floor:
             place()
     return int(steps / (time.perf_counter() - t0))
 

@@ -55,7 +55,7 @@ class ModelConfig:
     cube_friction: float = 0.7
 
 
-def _mat2quat(mat: np.ndarray) -> np.ndarray:
+def mat_to_quat(mat: np.ndarray) -> np.ndarray:
     q = np.zeros(4)
     mujoco.mju_mat2Quat(q, mat.reshape(9))
     return q
@@ -78,7 +78,7 @@ def build_spec(cfg: ModelConfig = ModelConfig()) -> mujoco.MjSpec:
     spec.compiler.autolimits = True
     spec.compiler.degree = False  # every angle here is in radians
 
-    mount = spec.worldbody.add_body(name="mount", pos=MOUNT_POS, quat=_mat2quat(MOUNT_ROT))
+    mount = spec.worldbody.add_body(name="mount", pos=MOUNT_POS, quat=mat_to_quat(MOUNT_ROT))
     bodies: dict[str, mujoco.MjsBody] = {"world": mount}
     rom = {j.mjcf_name: j.rom for j in hand.JOINTS}
     act = cfg.actuator

@@ -43,6 +43,27 @@ class MotorEncoderConfig:
     noise_std: float = 0.002  # rad, motor encoder resolution through the pulley
 
 
+class NoiseBank:
+    """Per-step standard normal noise, drawn from each env's own generator a block of steps at a
+    time: one generator call per env every ``block`` steps instead of one per step, and still
+    the same stream for env i of a batch as for a single env with env i's seed."""
+
+    def __init__(self, num_envs: int, channels: int, block: int = 64):
+        self.block, self.channels = block, channels
+        self.buf = np.zeros((num_envs, block, channels, hand.NUM_JOINTS))
+        self.pos = block  # empty: the first draw fills it
+
+    def draw(self, rngs: list[np.random.Generator]) -> np.ndarray:
+        """(N, channels, 17) standard normals for this step, every env at once."""
+        if self.pos == self.block:
+            for i, r in enumerate(rngs):
+                self.buf[i] = r.standard_normal((self.block, self.channels, hand.NUM_JOINTS))
+            self.pos = 0
+        out = self.buf[:, self.pos]
+        self.pos += 1
+        return out
+
+
 def quantize(q: np.ndarray, bits: int) -> np.ndarray:
     step = 2 * np.pi / (1 << bits)
     return np.round(q / step) * step
@@ -55,22 +76,18 @@ class JointSensors:
         self.cfg, self.dt = cfg, dt
         self.bias = np.zeros((num_envs, hand.NUM_JOINTS))
         self.prev = np.zeros((num_envs, hand.NUM_JOINTS))
+        self.noise = NoiseBank(num_envs, channels=2)  # position, velocity
 
     def reset(self, ids: np.ndarray, rngs: list[np.random.Generator], q: np.ndarray) -> None:
         for i in ids:
             self.bias[i] = rngs[i].normal(0.0, self.cfg.bias_std, hand.NUM_JOINTS) * hand.SENSED_MASK
-        self.prev[ids] = self._read(q[ids], ids, rngs, noise=False)
-
-    def _read(self, q: np.ndarray, ids: np.ndarray, rngs: list[np.random.Generator], noise: bool) -> np.ndarray:
-        n = np.stack([rngs[i].normal(0.0, self.cfg.noise_std, hand.NUM_JOINTS) for i in ids]) if noise else 0.0
-        return quantize(q + self.bias[ids] + n, self.cfg.bits)
+        self.prev[ids] = quantize(q[ids] + self.bias[ids], self.cfg.bits)
 
     def read(self, q: np.ndarray, rngs: list[np.random.Generator]) -> tuple[np.ndarray, np.ndarray]:
         """(position, velocity) for every env; unsensed joints (the wrist) read NaN."""
-        ids = np.arange(len(q))
-        pos = self._read(q, ids, rngs, noise=True)
-        vel = (pos - self.prev) / self.dt
-        vel += np.stack([r.normal(0.0, self.cfg.vel_noise_std, hand.NUM_JOINTS) for r in rngs])
+        z = self.noise.draw(rngs)
+        pos = quantize(q + self.bias + self.cfg.noise_std * z[:, 0], self.cfg.bits)
+        vel = (pos - self.prev) / self.dt + self.cfg.vel_noise_std * z[:, 1]
         self.prev = pos
         return np.where(hand.SENSED_MASK, pos, np.nan), np.where(hand.SENSED_MASK, vel, np.nan)
 
@@ -88,6 +105,7 @@ class MotorEncoders:
         self.hysteresis = np.zeros(shape)
         self.slack = np.zeros(shape)  # position of the dead band's centre relative to the motor
         self.prev = np.zeros(shape)
+        self.noise = NoiseBank(num_envs, channels=1)
 
     def reset(self, ids: np.ndarray, rngs: list[np.random.Generator], q: np.ndarray) -> None:
         c = self.cfg
@@ -109,8 +127,7 @@ class MotorEncoders:
         # backlash: the estimate only moves once the motor has taken up the slack
         half = 0.5 * self.backlash
         self.slack = np.clip(self.slack, stretched - half, stretched + half)
-        noise = np.stack([r.normal(0.0, self.cfg.noise_std, hand.NUM_JOINTS) for r in rngs])
-        pos = self.slack + noise
+        pos = self.slack + self.cfg.noise_std * self.noise.draw(rngs)[:, 0]
         vel = (pos - self.prev) / self.dt
         self.prev = pos
         return pos, vel

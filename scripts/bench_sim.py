@@ -30,9 +30,9 @@ from orca_lerobot.sim.model import (
     MOUNT_ROT,
     PHYSICS_DT,
     ModelConfig,
-    mat_to_quat,
     build_model,
     cube_mass,
+    mat_to_quat,
     palm_top,
 )
 

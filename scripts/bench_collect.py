@@ -24,17 +24,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-
-def random_teacher(out: Path, seed: int = 0) -> Path:
-    """A freshly initialized PPO actor folder with the teacher's architecture."""
-    from orca_lerobot.teacher.config import PPOConfig
-    from orca_lerobot.teacher.policy import actor_model_cfg, build_actor, export_policy
-
-    torch.manual_seed(seed)
-    p = PPOConfig()
-    cfg = actor_model_cfg(p.actor_hidden_dims, p.activation, p.init_std)
-    model = build_actor({"teacher": 81}, "teacher", cfg)
-    return export_policy(model, "teacher", {"teacher": 81}, cfg, out, {"note": "random init (bench_collect)"})
+from orca_lerobot.teacher.policy import export_random_actor
 
 
 def sim_config(envs: int, nthread: int, seed: int):
@@ -96,7 +86,7 @@ def main() -> None:
     nthread = args.nthread or default_threads()
     torch.set_num_threads(1)  # as collect() does (CollectConfig.torch_threads)
     with tempfile.TemporaryDirectory(prefix="bench_collect_") as tmp:
-        policy = Path(args.policy) if args.policy else random_teacher(Path(tmp) / "teacher")
+        policy = Path(args.policy) if args.policy else export_random_actor(Path(tmp) / "teacher")
         before = bench_rollout(policy, args.envs, nthread, args.frames, args.seed)
         written = bench_collect(policy, args.envs, nthread, args.frames, args.seed, Path(tmp) / "dataset")
         after = bench_rollout(policy, args.envs, nthread, args.frames, args.seed)

@@ -28,31 +28,11 @@ def percentiles(ts: list[float]) -> dict[str, float]:
 
 
 def tiny_dataset(root: Path) -> Path:
-    import dataclasses
+    from orca_lerobot.data.collect import collect_short
+    from orca_lerobot.teacher.policy import export_random_actor
 
-    from orca_lerobot.data.collect import CollectConfig, collect
-    from orca_lerobot.sim.batch import SimConfig
-    from orca_lerobot.sim.task import TaskConfig
-    from orca_lerobot.teacher.config import PPOConfig
-    from orca_lerobot.teacher.policy import actor_model_cfg, build_actor, export_policy
-
-    p = PPOConfig()
-    cfg = actor_model_cfg(p.actor_hidden_dims, p.activation, p.init_std)
-    actor = export_policy(
-        build_actor({"teacher": 81}, "teacher", cfg),
-        "teacher",
-        {"teacher": 81},
-        cfg,
-        root / "actor",
-        {"note": "random init, for benchmarking"},
-    )
-    sim = SimConfig(num_envs=16, nthread=1, task=dataclasses.replace(TaskConfig(), episode_seconds=8.0))
-    collect(
-        CollectConfig(
-            actor=str(actor), episodes=16, root=str(root / "ds"), repo_id="local/bench", sim=sim, progress=False
-        )
-    )
-    return root / "ds"
+    actor = export_random_actor(root / "actor", note="random init, for benchmarking")
+    return Path(collect_short(actor, root / "ds", "local/bench", episodes=16, episode_seconds=8.0, num_envs=16)["root"])
 
 
 class OnnxPT(torch.nn.Module):

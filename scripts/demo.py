@@ -45,26 +45,18 @@ def tiny(cfg: DemoConfig) -> DemoConfig:
 
 
 def collect_dataset(cfg: DemoConfig) -> dict:
-    from orca_lerobot.data.collect import CollectConfig, collect
-    from orca_lerobot.sim.batch import SimConfig
-    from orca_lerobot.sim.task import TaskConfig
+    from orca_lerobot.data.collect import collect_short
 
-    sim = SimConfig(
+    return collect_short(
+        cfg.teacher,
+        cfg.out / "dataset",
+        "local/demo_teacher",
+        episodes=cfg.episodes,
+        episode_seconds=cfg.episode_seconds,
         num_envs=cfg.num_envs,
-        nthread=0,
         seed=cfg.seed,
-        task=dataclasses.replace(TaskConfig(), episode_seconds=cfg.episode_seconds),
-    )
-    return collect(
-        CollectConfig(
-            actor=str(cfg.teacher),
-            episodes=cfg.episodes,
-            repo_id="local/demo_teacher",
-            root=str(cfg.out / "dataset"),
-            overwrite=True,
-            sim=sim,
-            min_episode_steps=5,
-        )
+        nthread=0,
+        overwrite=True,
     )
 
 

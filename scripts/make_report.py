@@ -13,7 +13,6 @@ from the numbers.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import os
 import platform
@@ -93,38 +92,17 @@ def versions() -> dict[str, str]:
 # ---------------------------------------------------------------------------------------------- quick policies
 def random_ppo(actor: str, out: Path, seed: int) -> Path:
     """A freshly initialized PPO actor with the paper's architecture, as a shipped policy folder."""
-    import torch
+    from orca_lerobot.teacher.policy import export_random_actor
 
-    from orca_lerobot.sim.batch import SimConfig
-    from orca_lerobot.teacher.config import PPOConfig
-    from orca_lerobot.teacher.policy import actor_model_cfg, build_actor, export_policy
-    from orca_lerobot.teacher.vecenv import ACTOR_GROUPS, OrcaVecEnv
-
-    groups = OrcaVecEnv(SimConfig(num_envs=1, nthread=1), actor=actor).get_observations()
-    dims = {k: int(groups[k].shape[-1]) for k in ACTOR_GROUPS[actor]}
-    torch.manual_seed(seed)
-    p = PPOConfig()
-    cfg = actor_model_cfg(p.actor_hidden_dims, p.activation, p.init_std)
-    return export_policy(build_actor(dims, actor, cfg), actor, dims, cfg, out, {"note": "quick report: random init"})
+    return export_random_actor(out, actor, seed, note="quick report: random init")
 
 
 def quick_dataset(teacher: Path, root: Path, seed: int) -> str:
-    from orca_lerobot.data.collect import CollectConfig, collect
-    from orca_lerobot.sim.batch import SimConfig
-    from orca_lerobot.sim.task import TaskConfig
+    from orca_lerobot.data.collect import collect_short
 
-    task = dataclasses.replace(TaskConfig(), episode_seconds=2.0)
-    sim = SimConfig(num_envs=4, nthread=1, seed=seed, task=task)
-    cfg = CollectConfig(
-        actor=str(teacher),
-        episodes=4,
-        root=str(root),
-        repo_id="local/quick_report",
-        sim=sim,
-        progress=False,
-        min_episode_steps=5,
-    )
-    return collect(cfg)["root"]
+    return collect_short(teacher, root, "local/quick_report", episodes=4, episode_seconds=2.0, num_envs=4, seed=seed)[
+        "root"
+    ]
 
 
 def quick_pt(name: str, dataset: str, out: Path, seed: int) -> Path:

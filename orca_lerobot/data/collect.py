@@ -155,5 +155,35 @@ def collect(cfg: CollectConfig, command: str | None = None) -> dict:
     }
 
 
+def collect_short(
+    actor: str | Path,
+    root: str | Path,
+    repo_id: str,
+    episodes: int,
+    episode_seconds: float,
+    num_envs: int,
+    seed: int = 0,
+    nthread: int = 1,
+    overwrite: bool = False,
+) -> dict:
+    """A small dataset of short episodes (tests, quick reports, benchmarks, the demo)."""
+    from orca_lerobot.sim.task import TaskConfig
+
+    task = dataclasses.replace(TaskConfig(), episode_seconds=episode_seconds)
+    sim = SimConfig(num_envs=num_envs, nthread=nthread, seed=seed, task=task)
+    return collect(
+        CollectConfig(
+            actor=str(actor),
+            episodes=episodes,
+            root=str(root),
+            repo_id=repo_id,
+            sim=sim,
+            progress=False,
+            min_episode_steps=5,
+            overwrite=overwrite,
+        )
+    )
+
+
 def default_root(repo_id: str) -> Path:
     return Path("outputs/datasets") / repo_id.split("/")[-1]

@@ -89,6 +89,21 @@ def observation_from_groups(groups: dict[str, np.ndarray]) -> dict[str, float]:
     return obs
 
 
+class OrcaFeaturesMixin:
+    """The features both ORCA robots report and accept (one definition for the hand and the twin),
+    and the empty ``cameras`` that lerobot-record sizes its image writers by."""
+
+    cameras: dict = {}
+
+    @property
+    def observation_features(self) -> dict[str, type]:
+        return observation_features()
+
+    @property
+    def action_features(self) -> dict[str, type]:
+        return action_features()
+
+
 def action_to_vector(action: dict[str, float]) -> np.ndarray:
     """A robot action dict to the 17 targets (radians).  Missing, unknown or non-finite entries raise
     ``ValueError`` naming the joints: a NaN target is never sent, and a typo is never ignored."""

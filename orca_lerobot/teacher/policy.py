@@ -73,3 +73,18 @@ def export_policy(
     cfg = {"type": POLICY_KIND, "actor": actor, "group_dims": group_dims, "model": model_cfg, **meta}
     (out / "config.json").write_text(json.dumps(cfg, indent=2) + "\n")
     return out
+
+
+def export_random_actor(out: str | Path, actor: str = "teacher", seed: int = 0, note: str = "random init") -> Path:
+    """A freshly initialized (seeded) actor with the paper's architecture, as a shipped folder: the
+    stand-in that tests, quick reports and benchmarks drive the pipeline with."""
+    from orca_lerobot.sim.batch import SimConfig
+    from orca_lerobot.teacher.config import PPOConfig
+    from orca_lerobot.teacher.vecenv import OrcaVecEnv
+
+    groups = OrcaVecEnv(SimConfig(num_envs=1, nthread=1), actor=actor).get_observations()
+    dims = {k: int(groups[k].shape[-1]) for k in ACTOR_GROUPS[actor]}
+    torch.manual_seed(seed)
+    p = PPOConfig()
+    cfg = actor_model_cfg(p.actor_hidden_dims, p.activation, p.init_std)
+    return export_policy(build_actor(dims, actor, cfg), actor, dims, cfg, out, {"note": note})

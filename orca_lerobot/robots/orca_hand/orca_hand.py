@@ -33,7 +33,6 @@ import logging
 import os
 import threading
 import time
-from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -70,7 +69,7 @@ class OrcaCalibrationError(OrcaHandError):
     """No usable calibration for this hand."""
 
 
-class OrcaHand(Robot):
+class OrcaHand(features.OrcaFeaturesMixin, Robot):
     config_class = OrcaHandConfig
     name = "orca_hand"
 
@@ -97,16 +96,6 @@ class OrcaHand(Robot):
         self._encoder_joints: list[str] = []
         self._enc_last_good: dict[str, float] = {}
         self._enc_bad_ticks: dict[str, int] = {}
-        self.cameras: dict = {}  # lerobot-record sizes its image writers by len(robot.cameras)
-
-    # ------------------------------------------------------------------ features
-    @cached_property
-    def observation_features(self) -> dict[str, type]:
-        return features.observation_features()
-
-    @cached_property
-    def action_features(self) -> dict[str, type]:
-        return features.action_features()
 
     @property
     def hand(self):

@@ -14,8 +14,6 @@ it likes.
 
 from __future__ import annotations
 
-from functools import cached_property
-
 import numpy as np
 from lerobot.robots.robot import Robot
 from lerobot.utils.decorators import check_if_already_connected, check_if_not_connected
@@ -29,7 +27,7 @@ from .config_orca_twin import OrcaTwinConfig
 SENSOR_GROUPS = ("joint_pos", "joint_vel", "motor_pos", "motor_vel", "goal")
 
 
-class OrcaTwin(Robot):
+class OrcaTwin(features.OrcaFeaturesMixin, Robot):
     config_class = OrcaTwinConfig
     name = "orca_twin"
 
@@ -43,15 +41,6 @@ class OrcaTwin(Robot):
         self.batch = None
         self._obs: dict[str, np.ndarray] | None = None
         self.drops = 0
-        self.cameras: dict = {}  # lerobot-record sizes its image writers by len(robot.cameras)
-
-    @cached_property
-    def observation_features(self) -> dict[str, type]:
-        return features.observation_features()
-
-    @cached_property
-    def action_features(self) -> dict[str, type]:
-        return features.action_features()
 
     @property
     def is_connected(self) -> bool:

@@ -90,8 +90,8 @@ class CubeRotationBatch:
         self.episode_step = np.zeros(n, dtype=int)
         self.episode_return = np.zeros(n)
         self.metrics = RotationMetrics(n, CONTROL_DT)
-        self.penalty_scale = 1.0  # a training curriculum may ramp the regularizers in (teacher.config)
-        self.ramped_terms: tuple[str, ...] = T.PENALTY_TERMS  # which regularizers penalty_scale applies to
+        self.penalty_scale = 1.0  # a training curriculum may ramp reward terms in (teacher.config)
+        self.ramped_terms: tuple[str, ...] = ()  # which terms penalty_scale applies to
         z = np.zeros((n, hand.NUM_JOINTS))
         self.sensor = {"joint_pos": z.copy(), "joint_vel": z.copy(), "motor_pos": z.copy(), "motor_vel": z.copy()}
         self.reset_all()

@@ -37,7 +37,6 @@ class RewardConfig:
 
 
 REWARD_TERMS = ("pos", "mag", "dir", "smooth", "vel", "act", "rate")
-PENALTY_TERMS = ("smooth", "vel", "act", "rate")  # what a training curriculum may ramp in
 
 
 @dataclass(frozen=True)

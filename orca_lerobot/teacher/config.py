@@ -53,9 +53,9 @@ class TrainConfig:
     # (every touch of the cube costs angular-acceleration penalty): ramp them in linearly over
     # this many iterations, as Isaac Lab's reward curricula do. 0 = full weight from the start.
     penalty_ramp_iterations: int = 1000
-    # Terms the ramp leaves at full weight: the angular-acceleration penalty is what makes shaking
+    # The terms the ramp scales. Not "smooth": the angular-acceleration penalty is what makes shaking
     # the cube (which r_mag pays for, whatever the direction) cost more than it earns.
-    penalty_ramp_exclude: list[str] = field(default_factory=lambda: ["smooth"])
+    ramp_terms: list[str] = field(default_factory=lambda: ["vel", "act", "rate"])
     # Start the actor's mean at the task's pre-grasp home pose (its last layer's bias, weights
     # scaled down), not at the middle of the ROM where a zero output of the paper's absolute
     # action mapping would put every joint: exploration then begins touching the cube.

@@ -22,7 +22,7 @@ import torch
 from rsl_rl.runners import OnPolicyRunner
 
 from orca_lerobot.eval.harness import format_metrics, run_trials, trial_sim_config
-from orca_lerobot.sim.task import PENALTY_TERMS
+from orca_lerobot.sim.task import REWARD_TERMS
 from orca_lerobot.teacher.config import TrainConfig
 from orca_lerobot.teacher.policy import RslRlPolicy, actor_model_cfg, export_policy
 from orca_lerobot.teacher.vecenv import ACTOR_GROUPS, OrcaVecEnv
@@ -94,7 +94,10 @@ class TeacherRunner(OnPolicyRunner):
         self.last_eval: dict | None = None
         self.env_only_steps_per_s = float("nan")
         self.env.sim.penalty_scale = 0.0 if cfg.penalty_ramp_iterations > 0 else 1.0
-        self.env.sim.ramped_terms = tuple(t for t in PENALTY_TERMS if t not in cfg.penalty_ramp_exclude)
+        unknown = [t for t in cfg.ramp_terms if t not in REWARD_TERMS]
+        if unknown:
+            raise ValueError(f"ramp_terms: unknown reward terms {unknown}; known: {list(REWARD_TERMS)}")
+        self.env.sim.ramped_terms = tuple(cfg.ramp_terms)
         self._wrap_logger()
 
     # ------------------------------------------------------------------ time and logging

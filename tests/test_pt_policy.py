@@ -181,3 +181,24 @@ def test_train_pt_fast_loader_same_outputs_layout(tiny_dataset, tmp_path):
     model = out / "checkpoints" / "last" / "pretrained_model"
     q = PTPolicy.from_pretrained(model)
     assert q.config.n_obs_steps == 3 and dataclasses.is_dataclass(q.config)
+
+
+def test_a_missing_input_is_named():
+    p = make()
+    frame = random_frame(1)
+    del frame["observation.joint_vel"]
+    with pytest.raises(KeyError, match="observation.joint_vel"):
+        p.select_action(frame)
+
+
+def test_the_preprocessor_splits_a_robots_observation_state():
+    from orca_lerobot.policies.pt.processor_pt import make_pt_pre_post_processors
+    from orca_lerobot.robots.features import STATE_DIM, state_layout
+
+    p = make()
+    pre, _ = make_pt_pre_post_processors(p.config, dataset_stats=None)
+    state = torch.arange(STATE_DIM, dtype=torch.float32)[None]
+    out = pre({"observation.state": state})
+    sl = state_layout()
+    assert torch.equal(out["observation.goal"], state[:, sl["observation.goal"]])
+    assert "observation.state" not in out and set(p.config.input_features) <= set(out)

@@ -218,6 +218,9 @@ class PTPolicy(PreTrainedPolicy):
     @torch.no_grad()
     def select_action(self, batch: dict[str, Tensor], **kwargs) -> Tensor:
         """One control step: push the frame into the window, act on the window."""
+        missing = [k for k in self._queues if k not in batch]
+        if missing:
+            raise KeyError(f"PT inputs missing from the observation: {missing}; it has {sorted(batch)}")
         self._queues = populate_queues(self._queues, batch)
         window = {k: torch.stack(list(q), dim=1) for k, q in self._queues.items()}
         return self.predict_action_chunk(window)[:, 0]

@@ -11,6 +11,6 @@ checkpoint_minutes: 3.0
 eval_interval: 50
 # Curriculum (2-CPU budget): the direction and smoothness terms at the paper's weight from the
 # start; the "holding" rewards (position, speed magnitude) and the regularizers ramp in over
-# penalty_ramp_iterations, so that turning the cube, not holding it still, is the first optimum.
-penalty_ramp_iterations: 1000
+# ramp_iterations, so that turning the cube, not holding it still, is the first optimum.
+ramp_iterations: 1000
 ramp_terms: [pos, mag, vel, act, rate]

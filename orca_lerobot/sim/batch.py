@@ -90,8 +90,8 @@ class CubeRotationBatch:
         self.episode_step = np.zeros(n, dtype=int)
         self.episode_return = np.zeros(n)
         self.metrics = RotationMetrics(n, CONTROL_DT)
-        self.penalty_scale = 1.0  # a training curriculum may ramp reward terms in (teacher.config)
-        self.ramped_terms: tuple[str, ...] = ()  # which terms penalty_scale applies to
+        self.ramp_scale = 1.0  # a training curriculum may ramp reward terms in (teacher.config)
+        self.ramped_terms: tuple[str, ...] = ()  # which terms ramp_scale applies to
         z = np.zeros((n, hand.NUM_JOINTS))
         self.sensor = {"joint_pos": z.copy(), "joint_vel": z.copy(), "motor_pos": z.copy(), "motor_vel": z.copy()}
         self.reset_all()
@@ -173,7 +173,7 @@ class CubeRotationBatch:
         terms = T.reward_terms(
             self.cfg.task.reward, cube_pos, self.target, self.omega, omega_prev, omega_cmd, qd, a, self.prev_action
         )
-        reward = CONTROL_DT * sum(v * (self.penalty_scale if k in self.ramped_terms else 1.0) for k, v in terms.items())
+        reward = CONTROL_DT * sum(v * (self.ramp_scale if k in self.ramped_terms else 1.0) for k, v in terms.items())
         if self.has_cube:
             reward = np.where(drop, 0.0, reward)
         self.prev_action = a

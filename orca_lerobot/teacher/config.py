@@ -52,7 +52,7 @@ class TrainConfig:
     # The paper's regularizers at full weight from the start make "hold still" the first optimum
     # (every touch of the cube costs angular-acceleration penalty): ramp them in linearly over
     # this many iterations, as Isaac Lab's reward curricula do. 0 = full weight from the start.
-    penalty_ramp_iterations: int = 1000
+    ramp_iterations: int = 1000
     # The terms the ramp scales. Not "smooth": the angular-acceleration penalty is what makes shaking
     # the cube (which r_mag pays for, whatever the direction) cost more than it earns.
     ramp_terms: list[str] = field(default_factory=lambda: ["vel", "act", "rate"])

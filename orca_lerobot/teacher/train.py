@@ -93,7 +93,7 @@ class TeacherRunner(OnPolicyRunner):
         self.last_save = time.time()
         self.last_eval: dict | None = None
         self.env_only_steps_per_s = float("nan")
-        self.env.sim.penalty_scale = 0.0 if cfg.penalty_ramp_iterations > 0 else 1.0
+        self.env.sim.ramp_scale = 0.0 if cfg.ramp_iterations > 0 else 1.0
         unknown = [t for t in cfg.ramp_terms if t not in REWARD_TERMS]
         if unknown:
             raise ValueError(f"ramp_terms: unknown reward terms {unknown}; known: {list(REWARD_TERMS)}")
@@ -119,9 +119,9 @@ class TeacherRunner(OnPolicyRunner):
 
     def _after_iteration(self, it: int, collect: float, learn: float, std: float) -> None:
         cfg = self.train_cfg
-        ramp = cfg.penalty_ramp_iterations
-        self.env.sim.penalty_scale = min(1.0, (it + 1) / ramp) if ramp > 0 else 1.0
-        self.logger.writer.add_scalar("Curriculum/penalty_scale", self.env.sim.penalty_scale, it)
+        ramp = cfg.ramp_iterations
+        self.env.sim.ramp_scale = min(1.0, (it + 1) / ramp) if ramp > 0 else 1.0
+        self.logger.writer.add_scalar("Curriculum/ramp_scale", self.env.sim.ramp_scale, it)
         steps = cfg.ppo.num_steps_per_env * self.env.num_envs
         ret = float(np.mean(self.logger.rewbuffer)) if len(self.logger.rewbuffer) else float("nan")
         row = {

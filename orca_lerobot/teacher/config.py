@@ -49,13 +49,13 @@ class TrainConfig:
     eval_interval: int = 50  # iterations between deterministic evaluations (the learning curve)
     eval_envs: int = 8
     eval_seconds: float = 20.0
-    # The paper's regularizers at full weight from the start make "hold still" the first optimum
-    # (every touch of the cube costs angular-acceleration penalty): ramp them in linearly over
-    # this many iterations, as Isaac Lab's reward curricula do. 0 = full weight from the start.
+    # A reward curriculum (as Isaac Lab's): the terms in ramp_terms grow linearly from 0 to the
+    # paper's weight over ramp_iterations (0 = the paper's weights from the start).  Measured on
+    # this machine: with every term at full weight PPO settles on holding the cube still (r_pos
+    # and r_mag pay ~14/step for it); ramping only the regularizers lets it shake the cube, which
+    # r_mag pays for in either direction.  So the holding rewards ramp in and "smooth" never does.
     ramp_iterations: int = 1000
-    # The terms the ramp scales. Not "smooth": the angular-acceleration penalty is what makes shaking
-    # the cube (which r_mag pays for, whatever the direction) cost more than it earns.
-    ramp_terms: list[str] = field(default_factory=lambda: ["vel", "act", "rate"])
+    ramp_terms: list[str] = field(default_factory=lambda: ["pos", "mag", "vel", "act", "rate"])
     # Start the actor's mean at the task's pre-grasp home pose (its last layer's bias, weights
     # scaled down), not at the middle of the ROM where a zero output of the paper's absolute
     # action mapping would put every joint: exploration then begins touching the cube.

@@ -48,6 +48,8 @@ class OrcaCubeEnv(EnvConfig):
     cube_size_mm: int = 55
     speed: float = 1.5  # signed rad/s about +z
     episode_seconds: float = 60.0  # the paper's trial
+    # lerobot-eval does not aggregate custom metrics: each episode's RPM, RA, DFSR, DC go here
+    metrics_log: str | None = None
     features: dict[str, PolicyFeature] = field(
         default_factory=lambda: {
             "action": PolicyFeature(type=FeatureType.ACTION, shape=(17,)),
@@ -76,4 +78,5 @@ class OrcaCubeEnv(EnvConfig):
             "speed": self.speed,
             "episode_seconds": self.episode_seconds,
             "max_episode_steps": int(round(self.episode_seconds * self.fps)),
+            "metrics_log": self.metrics_log,
         }

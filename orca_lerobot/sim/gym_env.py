@@ -8,12 +8,14 @@ Actions are the 17 joint targets in radians, as the dataset's ``action`` and the
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from orca_lerobot import hand
+from orca_lerobot.data import schema
 from orca_lerobot.sim.batch import CubeRotationBatch, SimConfig
 
 STUDENT_KEYS = ("joint_pos", "joint_vel", "motor_pos", "motor_vel", "prev_action", "prev_command", "goal")
@@ -36,10 +38,12 @@ class OrcaCubeRotationEnv(gym.Env):
         cfg: SimConfig | None = None,
         include_privileged: bool = False,
         render_mode: str = "rgb_array",
+        metrics_log: str | None = None,
         **overrides,
     ):
         cfg = dataclasses.replace(cfg or SimConfig(), num_envs=1, auto_reset=False, **overrides)
         self.cfg = cfg
+        self.metrics_log = metrics_log  # a JSONL file that gets each finished episode's metrics
         self.include_privileged = include_privileged
         self._batch: CubeRotationBatch | None = None
         self.render_mode = render_mode
@@ -49,6 +53,16 @@ class OrcaCubeRotationEnv(gym.Env):
             {k: spaces.Box(-np.inf, np.inf, (KEY_DIMS[k],), dtype=np.float32) for k in keys}
         )
         self.action_space = spaces.Box(hand.ROM_LOW.astype(np.float32), hand.ROM_HIGH.astype(np.float32))
+
+    @property
+    def task_description(self) -> str:
+        """The episode's task string, as the dataset states it (lerobot-eval asks vector envs for it)."""
+        speed = self.cfg.task.command.fixed_speed if self._batch is None else float(self._batch.speed[0])
+        return schema.task_string(speed if speed is not None else 0.0)
+
+    @property
+    def task(self) -> str:
+        return self.task_description
 
     @property
     def batch(self) -> CubeRotationBatch:
@@ -98,4 +112,17 @@ class OrcaCubeRotationEnv(gym.Env):
             # success: no drop so far, and the cube has turned in the commanded direction
             "is_success": m["dc"] == 0 and not drop and (m["rpm"] or 0.0) > 0,
         }
+        if self.metrics_log and (terminated[0] or truncated[0]):
+            self._log_episode(m)
         return self._obs(raw), float(reward[0]), bool(terminated[0]), bool(truncated[0]), out
+
+    def _log_episode(self, metrics: dict) -> None:
+        """One line per episode (O_APPEND: lerobot-eval's parallel env processes may share the file)."""
+        row = {
+            "seed": int(self.batch.seeds[0]),
+            "cube_mm": self.cfg.cube_size_mm,
+            "speed": float(self.batch.speed[0]),
+            **metrics,
+        }
+        with open(self.metrics_log, "a") as f:
+            f.write(json.dumps(row) + "\n")

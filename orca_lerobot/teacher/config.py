@@ -57,8 +57,9 @@ class TrainConfig:
     ramp_iterations: int = 1000
     ramp_terms: list[str] = field(default_factory=lambda: ["pos", "mag", "vel", "act", "rate"])
     # Start the actor's mean at the task's pre-grasp home pose (its last layer's bias, weights
-    # scaled down), not at the middle of the ROM where a zero output of the paper's absolute
-    # action mapping would put every joint: exploration then begins touching the cube.
-    init_at_home: bool = True
+    # scaled down) instead of the middle of the ROM, where a zero output of the paper's absolute
+    # action mapping puts every joint. Off: measured here, it made holding the cube still the
+    # first optimum (eval RPM 0.00-0.05 after 10 min, against 0.1-0.3 from the ROM's middle).
+    init_at_home: bool = False
     torch_threads: int = 1
     quiet: bool = True  # one progress line per iteration instead of rsl_rl's block

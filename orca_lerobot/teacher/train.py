@@ -14,6 +14,7 @@ import dataclasses
 import io
 import json
 import os
+import signal
 import time
 from pathlib import Path
 
@@ -232,7 +233,19 @@ def measure_env_only(env: OrcaVecEnv, seconds: float = 3.0) -> float:
     return steps / (time.perf_counter() - t0)
 
 
+def _stop_on_sigterm() -> None:
+    """SIGTERM (and SIGINT, which a shell ignores in background jobs) end the run like Ctrl-C:
+    a checkpoint is written first."""
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    signal.signal(signal.SIGTERM, handler)
+    signal.signal(signal.SIGINT, handler)
+
+
 def train(cfg: TrainConfig, resume: bool = False) -> Path:
+    _stop_on_sigterm()
     torch.set_num_threads(cfg.torch_threads)
     torch.manual_seed(cfg.sim.seed)
     env = OrcaVecEnv(cfg.sim, actor=cfg.actor)

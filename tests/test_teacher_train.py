@@ -101,3 +101,23 @@ def test_evaluate_prints_the_four_metrics(random_teacher, tmp_path):
     assert re.search(r"RPM [0-9.]+ ± [0-9.]+ \| RA .* \| DFSR .* \| DC", r.stdout)
     res = json.loads(out.read_text())
     assert set(res) >= {"rpm", "ra", "dfsr", "dc", "per_trial"} and len(res["per_trial"]["rpm"]) == 2
+
+
+def test_sigterm_saves_a_checkpoint_of_the_last_iteration(tmp_path):
+    run, log = tmp_path / "run", tmp_path / "train.log"
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    with log.open("w") as f:
+        p = subprocess.Popen(
+            [CLI, "train-teacher", f"--run_dir={run}", "--max_iterations=100000", *TINY, "--checkpoint_minutes=100"],
+            stdout=f,
+            stderr=subprocess.STDOUT,
+            env=env,
+        )
+    deadline = time.time() + 240
+    while len(iterations(log)) < 3 and time.time() < deadline:
+        time.sleep(0.2)
+    p.send_signal(signal.SIGTERM)
+    assert p.wait(timeout=120) == 0
+    assert "interrupted: checkpoint saved" in log.read_text()
+    saved = torch.load(run / "checkpoint.pt", weights_only=False)["iter"]
+    assert saved >= max(iterations(log)) - 1 and (run / "policy" / "model.safetensors").exists()

@@ -22,3 +22,41 @@ def tiny_dataset(tmp_path_factory, random_teacher):
 
     root = tmp_path_factory.mktemp("data") / "tiny"
     return collect_short(random_teacher, root, "local/tiny", episodes=24, episode_seconds=4.0, num_envs=12, seed=11)
+
+
+@pytest.fixture(scope="session")
+def tiny_pt(tmp_path_factory, tiny_dataset):
+    """A pt policy folder (T = 3) trained 2 steps on the tiny dataset: a stand-in for deployment tests."""
+    from orca_lerobot.student.train import main as train_pt
+
+    out = tmp_path_factory.mktemp("pt") / "run"
+    train_pt(
+        [
+            "--policy.type=pt",
+            "--dataset.repo_id=local/tiny",
+            f"--dataset.root={tiny_dataset['root']}",
+            "--steps=2",
+            "--batch_size=8",
+            f"--output_dir={out}",
+            "--policy.device=cpu",
+            "--wandb.enable=false",
+            "--save_freq=2",
+            "--policy.n_obs_steps=3",
+        ]
+    )
+    return out / "checkpoints" / "last" / "pretrained_model"
+
+
+@pytest.fixture(scope="session")
+def lerobot_cli():
+    """Run one of LeRobot's console scripts from this venv, offline and single-threaded."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    def run(name: str, *args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+        cmd = [str(Path(sys.executable).parent / name), *args]
+        env = {"HF_HUB_OFFLINE": "1", "OMP_NUM_THREADS": "1", "PATH": "/usr/bin:/bin"}
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
+
+    return run

@@ -2,9 +2,6 @@
 
 import dataclasses
 import re
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -119,10 +116,10 @@ def _losses(text: str) -> list[float]:
     return [float(x) for x in re.findall(r"step:\d+ .*? loss:([0-9.]+)", text)]
 
 
-def test_lerobot_train_runs_pt_unchanged_and_lowers_the_loss(tiny_dataset, tmp_path):
+def test_lerobot_train_runs_pt_unchanged_and_lowers_the_loss(tiny_dataset, lerobot_cli, tmp_path):
     out = tmp_path / "run"
-    cmd = [
-        str(Path(sys.executable).parent / "lerobot-train"),
+    r = lerobot_cli(
+        "lerobot-train",
         "--policy.type=pt",
         "--dataset.repo_id=local/tiny",
         f"--dataset.root={tiny_dataset['root']}",
@@ -136,13 +133,7 @@ def test_lerobot_train_runs_pt_unchanged_and_lowers_the_loss(tiny_dataset, tmp_p
         "--num_workers=0",
         "--policy.optimizer_lr=1e-3",
         "--policy.n_obs_steps=3",
-    ]
-    r = subprocess.run(
-        cmd,
-        capture_output=True,
-        text=True,
         timeout=600,
-        env={"HF_HUB_OFFLINE": "1", "OMP_NUM_THREADS": "1", "PATH": "/usr/bin:/bin"},
     )
     assert r.returncode == 0, r.stderr[-3000:]
     losses = _losses(r.stdout + r.stderr)

@@ -216,39 +216,19 @@ def test_replay_reads_the_schema_writers_bare_joint_names(tmp_path):
     np.testing.assert_allclose(got, rows, atol=1e-6)
 
 
-def test_lerobot_rollout_runs_pt_on_the_twin_and_the_recording_converts_to_the_schema(tiny_dataset, tmp_path):
+def test_lerobot_rollout_runs_pt_on_the_twin_and_the_recording_converts_to_the_schema(tiny_pt, lerobot_cli, tmp_path):
     """The deployment path: a pt policy driving the twin through lerobot-rollout, recorded, then
     split into the shared schema (LeRobot packs robot floats into one observation.state)."""
-    import subprocess
-    import sys
-    from pathlib import Path
-
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     from orca_lerobot.data import schema as S
     from orca_lerobot.data.convert import to_schema
-    from orca_lerobot.student.train import main as train_pt
 
-    train_pt(
-        [
-            "--policy.type=pt",
-            "--dataset.repo_id=local/tiny",
-            f"--dataset.root={tiny_dataset['root']}",
-            "--steps=2",
-            "--batch_size=8",
-            f"--output_dir={tmp_path / 'pt'}",
-            "--policy.device=cpu",
-            "--wandb.enable=false",
-            "--save_freq=2",
-            "--policy.n_obs_steps=3",
-        ]
-    )
-    policy = tmp_path / "pt" / "checkpoints" / "last" / "pretrained_model"
     rec = tmp_path / "rollout_twin"
-    cmd = [
-        str(Path(sys.executable).parent / "lerobot-rollout"),
+    r = lerobot_cli(
+        "lerobot-rollout",
         "--robot.type=orca_twin",
-        f"--policy.path={policy}",
+        f"--policy.path={tiny_pt}",
         "--strategy.type=episodic",
         "--strategy.reset_to_initial_position=false",
         "--dataset.repo_id=local/rollout_twin",
@@ -262,13 +242,6 @@ def test_lerobot_rollout_runs_pt_on_the_twin_and_the_recording_converts_to_the_s
         "--fps=20",
         "--play_sounds=false",
         "--return_to_initial_position=false",
-    ]
-    r = subprocess.run(
-        cmd,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env={"HF_HUB_OFFLINE": "1", "OMP_NUM_THREADS": "1", "PATH": "/usr/bin:/bin"},
     )
     assert r.returncode == 0, r.stderr[-3000:]
     out = to_schema(rec, tmp_path / "schema", "local/rollout_twin")

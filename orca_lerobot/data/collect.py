@@ -183,7 +183,3 @@ def collect_short(
             overwrite=overwrite,
         )
     )
-
-
-def default_root(repo_id: str) -> Path:
-    return Path("outputs/datasets") / repo_id.split("/")[-1]

@@ -233,18 +233,16 @@ class CubeRotationBatch:
             "joint_pos_clean": q.copy(),
             "joint_vel_clean": qd.copy(),
         }
-        teacher = np.concatenate(
-            [
-                hand.joint_to_action(q),
-                qd,
-                cube_pos,
-                cube_quat,
-                goal,
-                self.prev_action,
-                hand.joint_to_action(self.applied),
-            ],
-            axis=-1,
-        )
+        pieces = {
+            "joint_pos": hand.joint_to_action(q),
+            "joint_vel": qd,
+            "object_pos": cube_pos,
+            "object_quat": cube_quat,
+            "goal": goal,
+            "prev_action": self.prev_action,
+            "prev_command": hand.joint_to_action(self.applied),
+        }
+        teacher = np.concatenate([pieces[name] for name, _ in T.TEACHER_OBS], axis=-1)
         tips = self.site_xpos[:, self.tip_sites].reshape(self.n, -1)
         obs["teacher"] = teacher
         obs["critic"] = np.concatenate([teacher, cube_linvel, self.omega, tips - np.tile(cube_pos, 5)], axis=-1)

@@ -65,10 +65,13 @@ def run_trials(policy: BatchPolicy, cfg: SimConfig, progress: bool = False) -> d
 
 
 def mean_pm_std(result: dict, key: str) -> str:
-    """``12.00 ± 0.50`` for one metric of a ``run_trials`` result."""
-    return f"{result[key]['mean']:.2f} ± {result[key]['std']:.2f}"
+    """``12.00 ± 0.50`` for one metric of a ``run_trials`` result; ``n/a`` when undefined (RA
+    before any quarter turn)."""
+    m, s = result[key]["mean"], result[key]["std"]
+    return "n/a" if m != m else f"{m:.2f} ± {s:.2f}"
 
 
 def format_metrics(result: dict) -> str:
     m = {k: mean_pm_std(result, k) for k in ("rpm", "ra", "dfsr", "dc")}
-    return f"RPM {m['rpm']} | RA {m['ra']}% | DFSR {m['dfsr']}% | DC {m['dc']}"
+    pct = {k: m[k] + ("" if m[k] == "n/a" else "%") for k in ("ra", "dfsr")}
+    return f"RPM {m['rpm']} | RA {pct['ra']} | DFSR {pct['dfsr']} | DC {m['dc']}"

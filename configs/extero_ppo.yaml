@@ -9,3 +9,7 @@ sim:
   seed: 2
 checkpoint_minutes: 3.0
 eval_interval: 50
+# the teacher's curriculum (configs/teacher.yaml), so all three PPO policies train under one rule
+ramp_iterations: 1000
+ramp_terms: [pos, mag, smooth, vel, act, rate]
+init_at_home: false

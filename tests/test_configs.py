@@ -1,0 +1,39 @@
+"""Every stage config in configs/ parses as the dataclass its command reads."""
+
+from pathlib import Path
+
+import draccus
+import pytest
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+
+
+@pytest.mark.parametrize("name", ["teacher", "proprio_ppo", "extero_ppo"])
+def test_ppo_configs(name):
+    from orca_lerobot.teacher.config import TrainConfig
+
+    cfg = draccus.parse(config_class=TrainConfig, config_path=CONFIGS / f"{name}.yaml", args=[])
+    assert cfg.actor == {"teacher": "teacher", "proprio_ppo": "proprio", "extero_ppo": "extero"}[name]
+    assert cfg.ppo.actor_hidden_dims == [512, 512, 256, 128]
+
+
+@pytest.mark.parametrize("path", sorted((CONFIGS / "pt").glob("*.yaml")), ids=lambda p: p.stem)
+def test_pt_configs_parse_as_lerobot_train_configs(path):
+    from lerobot.configs.train import TrainPipelineConfig
+
+    import orca_lerobot.policies.pt  # noqa: F401  registers --policy.type=pt
+
+    cfg = draccus.parse(config_class=TrainPipelineConfig, config_path=path, args=[])
+    assert cfg.policy.type == "pt" and cfg.batch_size == 256
+    stem = path.stem
+    assert cfg.policy.sensor_source == ("motor" if "motor" in stem else "joint")
+    if "_w" in stem:
+        assert cfg.policy.n_obs_steps == int(stem.rsplit("_w", 1)[1])
+    assert cfg.policy.reconstruction == ("norecon" not in stem)
+
+
+def test_mcap_config_parses():
+    from orca_lerobot.data.mcap_ingest import McapIngestConfig
+
+    cfg = draccus.parse(config_class=McapIngestConfig, config_path=CONFIGS / "mcap_ingest.yaml", args=[])
+    assert cfg.topics.joint_sensors and cfg.joint_name_map

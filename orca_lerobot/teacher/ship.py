@@ -33,6 +33,8 @@ def ship(run_dir: str | Path, out: str | Path, trials: int = 3, seconds: float =
     for f in ("learning_curve.csv", "throughput.json"):
         if (run_dir / f).exists():
             shutil.copy2(run_dir / f, out / f)
+    if (out / "learning_curve.csv").exists():
+        plot_learning_curve(out / "learning_curve.csv", out / "learning_curve.png")
     cfg = json.loads((out / "config.json").read_text())
     results = {}
     for cube in (55, 65):
@@ -42,6 +44,32 @@ def ship(run_dir: str | Path, out: str | Path, trials: int = 3, seconds: float =
     (out / "eval.json").write_text(json.dumps(results, indent=2) + "\n")
     (out / "README.md").write_text(card(out, run_dir, cfg, results, trials, seconds, seed))
     return out
+
+
+def plot_learning_curve(csv_path: Path, png: Path) -> Path:
+    """Eval RPM and DFSR against wall minutes and env steps: what a person looks at first."""
+    import csv
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = [r for r in csv.DictReader(csv_path.open()) if r.get("eval_rpm")]
+    minutes = [float(r["wall_minutes"]) for r in rows]
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.4))
+    a.plot(minutes, [float(r["eval_rpm"]) for r in rows], marker=".")
+    a.set_xlabel("wall minutes (2 CPU cores)")
+    a.set_ylabel("eval RPM (+1.5 rad/s, 55 mm)")
+    b.plot(
+        [int(r["env_steps"]) / 1e6 for r in rows], [float(r["eval_dfsr"]) for r in rows], marker=".", color="tab:green"
+    )
+    b.set_xlabel("env steps (millions)")
+    b.set_ylabel("eval DFSR (%)")
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    return png
 
 
 def card(out: Path, run_dir: Path, cfg: dict, results: dict, trials: int, seconds: float, seed: int) -> str:
@@ -54,6 +82,8 @@ def card(out: Path, run_dir: Path, cfg: dict, results: dict, trials: int, second
         f"normalization), observation groups {list(cfg['group_dims'])} ({sum(cfg['group_dims'].values())}-D).",
         f"Trained {cfg['iteration'] + 1} iterations, {cfg['env_steps'] / 1e6:.1f}M env steps, "
         f"{cfg['wall_minutes']:.0f} min on 2 CPU cores (config: `{run_dir}`; curve: `learning_curve.csv`).",
+        "",
+        "![learning curve](learning_curve.png)",
         "",
         f"## Evaluation (simulation; deterministic actions, {trials} trials x {seconds:g} s, +1.5 rad/s about +z, "
         f"domain randomization and sensor models on, seed {seed})",

@@ -104,6 +104,32 @@ class OrcaFeaturesMixin:
         return action_features()
 
 
+class ScriptedTeleopMixin:
+    """What the ORCA teleoperators that play a script (sweep, replay) share: the robots' action
+    features, no feedback, nothing to calibrate or configure."""
+
+    @property
+    def action_features(self) -> dict[str, type]:
+        return action_features()
+
+    @property
+    def feedback_features(self) -> dict[str, type]:
+        return {}
+
+    @property
+    def is_calibrated(self) -> bool:
+        return True
+
+    def calibrate(self) -> None:
+        """Nothing to calibrate: the actions are scripted or recorded."""
+
+    def configure(self) -> None:
+        """Nothing to configure."""
+
+    def send_feedback(self, feedback: dict) -> None:
+        """A script takes no feedback."""
+
+
 def action_to_vector(action: dict[str, float]) -> np.ndarray:
     """A robot action dict to the 17 targets (radians).  Missing, unknown or non-finite entries raise
     ``ValueError`` naming the joints: a NaN target is never sent, and a typo is never ignored."""

@@ -8,7 +8,6 @@ must be on disk: a replay onto hardware should never depend on a download.
 from __future__ import annotations
 
 import logging
-from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -58,7 +57,7 @@ def load_episode_actions(repo_id: str, root: str | Path | None, episode: int) ->
     return actions[:, order], int(meta.fps)
 
 
-class OrcaReplay(Teleoperator):
+class OrcaReplay(features.ScriptedTeleopMixin, Teleoperator):
     config_class = OrcaReplayConfig
     name = "orca_replay"
 
@@ -69,21 +68,9 @@ class OrcaReplay(Teleoperator):
         self.fps: int | None = None
         self.index = 0
 
-    @cached_property
-    def action_features(self) -> dict[str, type]:
-        return features.action_features()
-
-    @cached_property
-    def feedback_features(self) -> dict[str, type]:
-        return {}
-
     @property
     def is_connected(self) -> bool:
         return self.actions is not None
-
-    @property
-    def is_calibrated(self) -> bool:
-        return True
 
     @property
     def finished(self) -> bool:
@@ -97,12 +84,6 @@ class OrcaReplay(Teleoperator):
             logger.warning("replaying a %d fps episode; the ORCA robots run at %d fps", self.fps, schema.FPS)
         self.index = 0
 
-    def calibrate(self) -> None:
-        """Nothing to calibrate: the actions are recorded."""
-
-    def configure(self) -> None:
-        """Nothing to configure."""
-
     @check_if_not_connected
     def get_action(self) -> dict[str, float]:
         n = len(self.actions)
@@ -111,9 +92,6 @@ class OrcaReplay(Teleoperator):
         i = self.index % n if self.config.loop else min(self.index, n - 1)
         self.index += 1
         return features.vector_to_action(self.actions[i])
-
-    def send_feedback(self, feedback: dict) -> None:
-        """Replay takes no feedback."""
 
     @check_if_not_connected
     def disconnect(self) -> None:

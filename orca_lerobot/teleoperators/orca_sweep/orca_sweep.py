@@ -6,8 +6,6 @@ targets however fast the loop that calls it runs (and a test can check it exactl
 
 from __future__ import annotations
 
-from functools import cached_property
-
 import numpy as np
 from lerobot.teleoperators.teleoperator import Teleoperator
 from lerobot.utils.decorators import check_if_already_connected, check_if_not_connected
@@ -36,7 +34,7 @@ def swept_joints(group: str) -> list[int]:
     return H.group_indices(group)
 
 
-class OrcaSweep(Teleoperator):
+class OrcaSweep(features.ScriptedTeleopMixin, Teleoperator):
     config_class = OrcaSweepConfig
     name = "orca_sweep"
 
@@ -53,32 +51,14 @@ class OrcaSweep(Teleoperator):
         self.tick = 0
         self._connected = False
 
-    @cached_property
-    def action_features(self) -> dict[str, type]:
-        return features.action_features()
-
-    @cached_property
-    def feedback_features(self) -> dict[str, type]:
-        return {}
-
     @property
     def is_connected(self) -> bool:
         return self._connected
-
-    @property
-    def is_calibrated(self) -> bool:
-        return True
 
     @check_if_already_connected
     def connect(self, calibrate: bool = True) -> None:
         self.tick = 0
         self._connected = True
-
-    def calibrate(self) -> None:
-        """Nothing to calibrate: the sweep is a script."""
-
-    def configure(self) -> None:
-        """Nothing to configure."""
 
     def target(self, tick: int) -> np.ndarray:
         """The joint targets (radians) of tick ``tick``."""
@@ -92,9 +72,6 @@ class OrcaSweep(Teleoperator):
         q = self.target(self.tick)
         self.tick += 1
         return features.vector_to_action(q)
-
-    def send_feedback(self, feedback: dict) -> None:
-        """A script takes no feedback."""
 
     @check_if_not_connected
     def disconnect(self) -> None:

@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup test bench lint demo report report-quick clean
+.PHONY: setup test bench lint demo report report-quick students clean
 
 setup: $(STAMP)
 
@@ -37,6 +37,10 @@ report: setup
 # The same code at tiny budgets (throwaway policies where policies/ lacks them): reports/quick/README.md.
 report-quick: setup
 	$(PY) scripts/make_report.py --mode quick
+
+# Every PT student of the report (train-pt, CPU budget), shipped to policies/<name> with its card.
+students: setup
+	$(PY) scripts/train_students.py --dataset-root outputs/datasets/orca_teacher_55mm --repo-id local/orca_teacher_55mm
 
 clean:
 	rm -rf $(VENV) *.egg-info

@@ -12,4 +12,4 @@ eval_interval: 50
 # the teacher's curriculum (configs/teacher.yaml), so all three PPO policies train under one rule
 ramp_iterations: 1000
 ramp_terms: [pos, mag, smooth, vel, act, rate]
-init_at_home: false
+action_scale: 0.6

@@ -15,4 +15,4 @@ eval_interval: 50
 # (Measured here: eval RPM 1.0 after 13 min this way, <= 0.34 with the other curricula tried.)
 ramp_iterations: 1000
 ramp_terms: [pos, mag, smooth, vel, act, rate]
-init_at_home: false
+action_scale: 0.6

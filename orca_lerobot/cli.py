@@ -149,8 +149,8 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--overwrite", action="store_true")
     p.set_defaults(func=cmd_to_schema)
 
-    p = sub.add_parser("ship-policy", help="a PPO run's policy -> policies/<name>, evaluated, with its model card")
-    p.add_argument("--run", required=True, help="the run_dir of train-teacher")
+    p = sub.add_parser("ship-policy", help="a PPO or train-pt run -> policies/<name>, evaluated, with its model card")
+    p.add_argument("--run", required=True, help="the run_dir of train-teacher, or the --output_dir of train-pt")
     p.add_argument("--out", required=True, help="e.g. policies/teacher")
     p.add_argument("--trials", type=int, default=3)
     p.add_argument("--seconds", type=float, default=60.0)

@@ -34,11 +34,30 @@ def random_frame(b=2):
 def test_paper_architecture_and_token_count():
     p = make()
     assert p.config.n_obs_steps == 10 and p.tokenizer.pos.shape == (12, 256)  # T + 2 tokens
-    enc = p.encoder.encoder
-    assert len(enc.layers) == 3 and enc.layers[0].self_attn.num_heads == 4
-    assert enc.layers[0].linear1.out_features == 1024
+    enc = p.encoder
+    assert len(enc.layers) == 3 and enc.layers[0].n_heads == 4
+    assert enc.layers[0].ff[0].out_features == 1024
     assert set(p.heads) == {"action", "object_pos", "joint_pos", "joint_vel"}
     assert p.heads["object_pos"].out_features == 3
+
+
+def test_encoder_layer_is_pytorchs_pre_norm_layer():
+    """The hand-written attention computes what nn.TransformerEncoderLayer(norm_first=True) does,
+    also when only the query positions are computed."""
+    ref = torch.nn.TransformerEncoderLayer(256, 4, 1024, 0.0, "gelu", batch_first=True, norm_first=True).eval()
+    layer = make().encoder.layers[0]
+    with torch.no_grad():
+        layer.qkv.weight.copy_(ref.self_attn.in_proj_weight)
+        layer.qkv.bias.copy_(ref.self_attn.in_proj_bias)
+        layer.out.load_state_dict(ref.self_attn.out_proj.state_dict())
+        layer.norm1.load_state_dict(ref.norm1.state_dict())
+        layer.norm2.load_state_dict(ref.norm2.state_dict())
+        layer.ff[0].load_state_dict(ref.linear1.state_dict())
+        layer.ff[2].load_state_dict(ref.linear2.state_dict())
+        x = torch.randn(3, 16, 256)
+        want = ref(x)
+        assert torch.allclose(layer(x), want, atol=1e-5)
+        assert torch.allclose(layer(x, n_out=4), want[:, -4:], atol=1e-5)
 
 
 def test_mlp_has_the_transformers_parameter_count_within_10_percent():
@@ -193,3 +212,18 @@ def test_the_preprocessor_splits_a_robots_observation_state():
     sl = state_layout()
     assert torch.equal(out["observation.goal"], state[:, sl["observation.goal"]])
     assert "observation.state" not in out and set(p.config.input_features) <= set(out)
+
+
+@pytest.mark.parametrize("encoder", ["transformer", "lstm"])
+def test_optimized_inference_gives_the_eager_networks_actions(encoder):
+    p = make(encoder=encoder)
+    window = {k: torch.randn(3, 10, f.shape[0]) for k, f in student_inputs("joint").items()}
+    fast = p.predict_action_chunk(window)
+    recon = dict(p.last_reconstruction)
+    with torch.no_grad():
+        eager = p._encode(window)
+    assert torch.allclose(fast[:, 0], eager["action"], atol=1e-5)
+    assert torch.allclose(recon["object_pos"], p._denormalize_target("object_pos", eager["object_pos"]), atol=1e-5)
+    with torch.no_grad():  # new weights are seen: loading clears the traces
+        p.load_state_dict({k: v + 0.01 for k, v in p.state_dict().items()})
+    assert not torch.allclose(p.predict_action_chunk(window), fast)

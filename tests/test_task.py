@@ -22,8 +22,17 @@ def terms(pos=TARGET, omega=(0, 0, 1.5), omega_prev=(0, 0, 1.5), cmd=(0, 0, 1.5)
 def test_perfect_tracking_earns_the_paper_weights():
     r = terms()
     assert r["pos"] == pytest.approx(10.0) and r["mag"] == pytest.approx(30.0) and r["dir"] == pytest.approx(60.0)
-    assert r["smooth"] == 0 and r["vel"] == 0 and r["act"] == 0 and r["rate"] == 0
+    assert r["smooth"] == 0 and r["vel"] == 0 and r["act"] == 0 and r["rate"] == 0 and r["drop"] == 0
     assert list(r) == list(T.REWARD_TERMS)
+
+
+def test_drop_penalty_only_on_the_dropping_step():
+    cfg = T.RewardConfig(w_drop=-100.0)
+    args = [np.zeros((2, 3)) + TARGET, TARGET, np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3))]
+    args += [np.zeros((2, 17))] * 3
+    r = T.reward_terms(cfg, *args, drop=np.array([True, False]))
+    assert r["drop"].tolist() == [-100.0, 0.0]
+    assert T.reward_terms(T.RewardConfig(), *args, drop=np.array([True, False]))["drop"].tolist() == [0.0, 0.0]
 
 
 def test_position_kernel_scale():

@@ -121,3 +121,33 @@ def test_sigterm_saves_a_checkpoint_of_the_last_iteration(tmp_path):
     assert "interrupted: checkpoint saved" in log.read_text()
     saved = torch.load(run / "checkpoint.pt", weights_only=False)["iter"]
     assert saved >= max(iterations(log)) - 1 and (run / "policy" / "model.safetensors").exists()
+
+
+def test_residual_actions_are_around_home_and_ship_with_the_policy(tmp_path):
+    """A zero actor output is the pre-grasp home pose, in training and in the shipped policy."""
+    import numpy as np
+
+    from orca_lerobot import hand
+    from orca_lerobot.sim.task import TaskConfig
+    from orca_lerobot.teacher.action_space import ActionMap
+    from orca_lerobot.teacher.policy import RslRlPolicy, export_random_actor
+
+    home = TaskConfig().home_pose()
+    amap = ActionMap.residual(0.6, home)
+    assert np.allclose(hand.action_to_joint(amap.to_task(np.zeros((1, 17)))), home)
+    full = hand.action_to_joint(amap.to_task(np.ones((1, 17))))
+    assert np.allclose(full, hand.clamp_to_rom(home + 0.6))  # scale in radians, clamped to the ROM
+    assert np.allclose(ActionMap.residual(None, home).to_task(np.full((1, 17), 0.3)), 0.3)  # the paper's map
+
+    out = export_random_actor(tmp_path / "actor")
+    cfg = json.loads((out / "config.json").read_text())
+    cfg.update(amap.to_meta())
+    (out / "config.json").write_text(json.dumps(cfg))
+    policy = RslRlPolicy.from_dir(out)
+    with torch.no_grad():
+        for p in policy.model.parameters():
+            p.zero_()
+    from tensordict import TensorDict
+
+    groups = TensorDict({"teacher": torch.randn(2, 81)}, batch_size=[2])
+    assert np.allclose(hand.action_to_joint(policy.act(groups)), home)

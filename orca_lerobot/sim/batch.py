@@ -171,11 +171,20 @@ class CubeRotationBatch:
             drop = np.zeros(self.n, dtype=bool)
         omega_cmd = T.goal_command(self.speed, self.target)[:, :3]
         terms = T.reward_terms(
-            self.cfg.task.reward, cube_pos, self.target, self.omega, omega_prev, omega_cmd, qd, a, self.prev_action
+            self.cfg.task.reward,
+            cube_pos,
+            self.target,
+            self.omega,
+            omega_prev,
+            omega_cmd,
+            qd,
+            a,
+            self.prev_action,
+            drop,
         )
-        reward = CONTROL_DT * sum(v * (self.ramp_scale if k in self.ramped_terms else 1.0) for k, v in terms.items())
-        if self.has_cube:
-            reward = np.where(drop, 0.0, reward)
+        scaled = {k: v * (self.ramp_scale if k in self.ramped_terms else 1.0) for k, v in terms.items()}
+        paid = sum(v for k, v in scaled.items() if k != "drop")
+        reward = CONTROL_DT * (np.where(drop, 0.0, paid) + scaled["drop"])
         self.prev_action = a
         self.episode_return += reward
         self._read_sensors(q, qd)

@@ -34,9 +34,14 @@ class RewardConfig:
     w_vel: float = -1e-5
     w_act: float = -2e-4
     w_rate: float = -0.075
+    # Not one of the paper's seven: a penalty on the step that drops the cube (0 = the paper's
+    # reward, where a drop costs only the episode's remaining rewards). The paper's holding terms
+    # make that loss large; with them ramped in late (teacher curriculum) a drop costs nothing,
+    # so the teacher config sets one, as MuJoCo Playground's rotate-z does (termination -100).
+    w_drop: float = 0.0
 
 
-REWARD_TERMS = ("pos", "mag", "dir", "smooth", "vel", "act", "rate")
+REWARD_TERMS = ("pos", "mag", "dir", "smooth", "vel", "act", "rate", "drop")
 
 
 @dataclass(frozen=True)
@@ -119,8 +124,10 @@ def reward_terms(
     qvel: np.ndarray,
     action: np.ndarray,
     action_prev: np.ndarray,
+    drop: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
-    """The paper's seven terms, unscaled by dt; omega is measured at the control rate."""
+    """The paper's seven terms and the drop penalty, unscaled by dt; omega is measured at the
+    control rate."""
     dist = np.linalg.norm(cube_pos - target, axis=-1)
     speed = np.linalg.norm(omega, axis=-1)
     speed_cmd = np.linalg.norm(omega_cmd, axis=-1)
@@ -133,6 +140,7 @@ def reward_terms(
         "vel": cfg.w_vel * np.sum(qvel**2, axis=-1),
         "act": cfg.w_act * np.sum(action**2, axis=-1),
         "rate": cfg.w_rate * np.sum((action - action_prev) ** 2, axis=-1),
+        "drop": cfg.w_drop * (np.zeros(len(dist)) if drop is None else drop.astype(float)),
     }
 
 

@@ -20,6 +20,15 @@ import torch
 from tqdm import tqdm
 
 
+def mixed_precision(policy_cfg) -> str:
+    """lerobot-train's rule: a policy's ``use_amp`` turns on the device's autocast dtype (bf16 on a
+    CPU, where AMX runs it: 2-3x faster here than fp32 for PT's training step)."""
+    if not getattr(policy_cfg, "use_amp", False):
+        return "no"
+    dtype = torch.get_autocast_dtype(torch.device(policy_cfg.device or "cpu").type)
+    return {torch.bfloat16: "bf16", torch.float16: "fp16"}[dtype]
+
+
 def resolve_delta_indices(policy_cfg, features: dict) -> dict[str, list[int]]:
     """As LeRobot's ``resolve_delta_timestamps``: the observation window for every observation key."""
     idx = policy_cfg.observation_delta_indices
@@ -60,7 +69,7 @@ def train(cfg, torch_threads: int | None = None) -> Path:
     kwargs = {} if cfg.policy.pretrained_path else {"dataset_stats": dataset.meta.stats}
     pre, post = make_pre_post_processors(policy_cfg=cfg.policy, pretrained_path=cfg.policy.pretrained_path, **kwargs)
     optimizer, scheduler = make_optimizer_and_scheduler(cfg, policy)
-    accelerator = Accelerator(cpu=True)
+    accelerator = Accelerator(cpu=True, mixed_precision=mixed_precision(cfg.policy))
     policy, optimizer = accelerator.prepare(policy, optimizer)
     metrics = {k: AverageMeter(k, ":.3f") for k in ("loss", "grad_norm", "lr", "update_s", "dataloading_s")}
     tracker = MetricsTracker(cfg.batch_size, dataset.num_frames, dataset.num_episodes, metrics, accelerator=accelerator)

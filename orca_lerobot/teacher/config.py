@@ -56,10 +56,10 @@ class TrainConfig:
     # r_mag pays for in either direction.  So the holding rewards ramp in and "smooth" never does.
     ramp_iterations: int = 1000
     ramp_terms: list[str] = field(default_factory=lambda: ["pos", "mag", "vel", "act", "rate"])
-    # Start the actor's mean at the task's pre-grasp home pose (its last layer's bias, weights
-    # scaled down) instead of the middle of the ROM, where a zero output of the paper's absolute
-    # action mapping puts every joint. Off: measured here, it made holding the cube still the
-    # first optimum (eval RPM 0.00-0.05 after 10 min, against 0.1-0.3 from the ROM's middle).
-    init_at_home: bool = False
+    # The actor's action space (teacher.action_space): a residual of action_scale radians around
+    # the pre-grasp home pose, as MuJoCo Playground's LEAP-hand rotate-z (0.6); None is the paper's
+    # absolute mapping over the ROM, which explored mostly far from the cube here (session 1:
+    # <= 1 RPM in 35 min with every curriculum tried).
+    action_scale: float | None = 0.6
     torch_threads: int = 1
     quiet: bool = True  # one progress line per iteration instead of rsl_rl's block

@@ -15,6 +15,7 @@ from safetensors.torch import load_file, save_file
 from tensordict import TensorDict
 
 from orca_lerobot import hand
+from orca_lerobot.teacher.action_space import ActionMap
 from orca_lerobot.teacher.vecenv import ACTOR_GROUPS
 
 POLICY_KIND = "orca_rsl_rl_mlp"
@@ -41,6 +42,7 @@ class RslRlPolicy:
         self.model = model.eval()
         self.actor = actor
         self.meta = meta or {}
+        self.action_map = ActionMap.from_meta(self.meta)
 
     @classmethod
     def from_dir(cls, path: str | Path) -> RslRlPolicy:
@@ -60,7 +62,7 @@ class RslRlPolicy:
 
     @torch.inference_mode()
     def act(self, groups: TensorDict, raw: dict[str, np.ndarray] | None = None) -> np.ndarray:
-        return self.model(groups).clamp(-1.0, 1.0).numpy()
+        return self.action_map.to_task(self.model(groups).numpy())
 
 
 def export_policy(

@@ -1,8 +1,11 @@
-"""``orca-lerobot ship-policy``: a PPO run's exported policy into ``policies/<name>`` with its card.
+"""``orca-lerobot ship-policy``: a trained run into ``policies/<name>`` with its model card.
 
-The card holds only measured numbers: the paper's protocol (3 trials x 60 s, +1.5 rad/s about z)
-on the 55 mm and 65 mm cubes, run here, the learning curve, the training budget and the commands
-that made each number.
+Two kinds of run: a PPO run of ``train-teacher`` (its exported ``policy/``) and a ``train-pt``
+output folder (``checkpoints/last/pretrained_model``; the card is written by
+``orca_lerobot.student.ship``).  Both are evaluated and described here the same way: the paper's
+protocol (3 trials x 60 s, +1.5 rad/s about z) on the 55 mm and 65 mm cubes, run here.  The card
+holds only measured numbers: that evaluation, the training curve, the training budget and the
+commands that made each number.
 """
 
 from __future__ import annotations
@@ -20,13 +23,23 @@ CONFIGS = {
     "proprio": "configs/proprio_ppo.yaml",
     "extero": "configs/extero_ppo.yaml",
 }
+CUBES = (55, 65)
+SPEED = 1.5  # rad/s about +z, `orca-lerobot evaluate`'s default
 
 
 def ship(run_dir: str | Path, out: str | Path, trials: int = 3, seconds: float = 60.0, seed: int = 0) -> Path:
+    """Ship a train-teacher run (``run_dir/policy``) or a train-pt output folder into ``out``."""
     run_dir, out = Path(run_dir), Path(out)
+    from orca_lerobot.student.ship import is_pt_run, ship_pt
+
+    if is_pt_run(run_dir):
+        return ship_pt(run_dir, out, trials=trials, seconds=seconds, seed=seed)
     src = run_dir / "policy"
     if not (src / "config.json").is_file():
-        raise FileNotFoundError(f"{src}/config.json not found: train (or resume) the run so that it exports")
+        raise FileNotFoundError(
+            f"neither {src}/config.json (a train-teacher run: train or resume it so that it exports) nor "
+            f"{run_dir}/checkpoints/last/pretrained_model/config.json (a train-pt output folder) found"
+        )
     out.mkdir(parents=True, exist_ok=True)
     for f in ("config.json", "model.safetensors"):
         shutil.copy2(src / f, out / f)
@@ -36,16 +49,51 @@ def ship(run_dir: str | Path, out: str | Path, trials: int = 3, seconds: float =
     if (out / "learning_curve.csv").exists():
         plot_learning_curve(out / "learning_curve.csv", out / "learning_curve.png")
     cfg = json.loads((out / "config.json").read_text())
-    results = {}
-    for cube in (55, 65):
-        results[cube] = evaluate_policy(
-            out, cube_size_mm=cube, trials=trials, seconds=seconds, seed=seed, speed=1.5, progress=False
-        )
-    (out / "eval.json").write_text(json.dumps(results, indent=2) + "\n")
+    results = evaluate_cubes(out, trials, seconds, seed)
     (out / "README.md").write_text(card(out, run_dir, cfg, results, trials, seconds, seed))
     return out
 
 
+# ---------------------------------------------------------------------------------------------- shared by both cards
+def evaluate_cubes(out: Path, trials: int, seconds: float, seed: int) -> dict[int, dict]:
+    """The protocol on each cube, as ``orca-lerobot evaluate`` runs it; written to ``out/eval.json``."""
+    results = {
+        cube: evaluate_policy(
+            out, cube_size_mm=cube, trials=trials, seconds=seconds, seed=seed, speed=SPEED, progress=False
+        )
+        for cube in CUBES
+    }
+    (out / "eval.json").write_text(json.dumps(results, indent=2) + "\n")
+    return results
+
+
+def eval_section(results: dict, trials: int, seconds: float, seed: int) -> list[str]:
+    """The card's evaluation heading and table: one row per cube, mean ± std over the trials."""
+    lines = [
+        f"## Evaluation (simulation; deterministic actions, {trials} trials x {seconds:g} s, +{SPEED:g} rad/s "
+        f"about +z, domain randomization and sensor models on, seed {seed})",
+        "",
+        "| cube | RPM | RA (%) | DFSR (%) | DC |",
+        "|---|---|---|---|---|",
+    ]
+    for cube, r in results.items():
+        lines.append(f"| {cube} mm | " + " | ".join(mean_pm_std(r, k) for k in ("rpm", "ra", "dfsr", "dc")) + " |")
+    return lines
+
+
+def eval_commands(out: Path, trials: int, seconds: float, seed: int) -> list[str]:
+    """The ``orca-lerobot evaluate`` lines that reproduce the table (the lines of a bash block)."""
+    return [
+        f"orca-lerobot evaluate --policy {out} --cube {cube} --trials {trials} --seconds {seconds:g} --seed {seed}"
+        for cube in CUBES
+    ]
+
+
+def summary_line(results: dict) -> str:
+    return "Summary: " + "; ".join(f"{cube} mm: {format_metrics(r)}" for cube, r in results.items())
+
+
+# ---------------------------------------------------------------------------------------------- PPO
 def plot_learning_curve(csv_path: Path, png: Path) -> Path:
     """Eval RPM and DFSR against wall minutes and env steps: what a person looks at first."""
     import csv
@@ -85,25 +133,16 @@ def card(out: Path, run_dir: Path, cfg: dict, results: dict, trials: int, second
         "",
         "![learning curve](learning_curve.png)",
         "",
-        f"## Evaluation (simulation; deterministic actions, {trials} trials x {seconds:g} s, +1.5 rad/s about +z, "
-        f"domain randomization and sensor models on, seed {seed})",
-        "",
-        "| cube | RPM | RA (%) | DFSR (%) | DC |",
-        "|---|---|---|---|---|",
-    ]
-    for cube, r in results.items():
-        lines.append(f"| {cube} mm | " + " | ".join(mean_pm_std(r, k) for k in ("rpm", "ra", "dfsr", "dc")) + " |")
-    lines += [
+        *eval_section(results, trials, seconds, seed),
         "",
         "Commands:",
         "",
         "```bash",
-        f"orca-lerobot evaluate --policy {out} --cube 55 --trials {trials} --seconds {seconds:g} --seed {seed}",
-        f"orca-lerobot evaluate --policy {out} --cube 65 --trials {trials} --seconds {seconds:g} --seed {seed}",
+        *eval_commands(out, trials, seconds, seed),
         f"orca-lerobot train-teacher --config {CONFIGS[actor]} --run_dir={run_dir} --resume  # continue training",
         "```",
         "",
-        "Summary: " + "; ".join(f"{cube} mm: {format_metrics(r)}" for cube, r in results.items()),
+        summary_line(results),
         "",
     ]
     return "\n".join(lines)

@@ -24,6 +24,7 @@ from rsl_rl.runners import OnPolicyRunner
 
 from orca_lerobot.eval.harness import format_metrics, run_trials, trial_sim_config
 from orca_lerobot.sim.task import REWARD_TERMS
+from orca_lerobot.teacher.action_space import ActionMap
 from orca_lerobot.teacher.config import TrainConfig
 from orca_lerobot.teacher.policy import RslRlPolicy, actor_model_cfg, export_policy
 from orca_lerobot.teacher.vecenv import ACTOR_GROUPS, OrcaVecEnv
@@ -166,7 +167,7 @@ class TeacherRunner(OnPolicyRunner):
         sim = trial_sim_config(
             cfg.sim.cube_size_mm or 55, cfg.eval_envs, cfg.eval_seconds, seed=10_000, speed=1.5, nthread=1, base=cfg.sim
         )
-        policy = RslRlPolicy(self.alg.get_policy(), cfg.actor)
+        policy = RslRlPolicy(self.alg.get_policy(), cfg.actor, self.env.action_map.to_meta())
         try:
             return run_trials(policy, sim)
         finally:
@@ -212,16 +213,6 @@ class TeacherRunner(OnPolicyRunner):
         return True
 
 
-def init_actor_at_home(runner: TeacherRunner, env: OrcaVecEnv) -> None:
-    """Zero-ish weights and the home pose (normalized) as bias of the actor's output layer."""
-    from orca_lerobot import hand
-
-    last = runner.alg.get_policy().mlp[-1]
-    with torch.no_grad():
-        last.weight.mul_(0.01)
-        last.bias.copy_(torch.as_tensor(hand.joint_to_action(env.sim.home), dtype=torch.float32).clamp(-0.95, 0.95))
-
-
 def measure_env_only(env: OrcaVecEnv, seconds: float = 3.0) -> float:
     """Env steps/s with random actions, no learning: the baseline for the learning overhead."""
     n, t0, steps = env.num_envs, time.perf_counter(), 0
@@ -248,11 +239,10 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     _stop_on_sigterm()
     torch.set_num_threads(cfg.torch_threads)
     torch.manual_seed(cfg.sim.seed)
-    env = OrcaVecEnv(cfg.sim, actor=cfg.actor)
+    action_map = ActionMap.residual(cfg.action_scale, cfg.sim.task.home_pose())
+    env = OrcaVecEnv(cfg.sim, actor=cfg.actor, action_map=action_map)
     runner = TeacherRunner(env, cfg)
     run_dir = runner.run_dir
-    if cfg.init_at_home:
-        init_actor_at_home(runner, env)
     if resume and runner.resume():
         print(f"resumed {run_dir / CHECKPOINT} at iteration {runner.current_learning_iteration}", flush=True)
     elif (run_dir / CHECKPOINT).exists():
@@ -285,6 +275,7 @@ def export(runner: TeacherRunner, out: Path) -> Path:
         "iteration": runner.current_learning_iteration,
         "wall_minutes": round(runner.wall_minutes(), 2),
         "env_steps": runner.env_steps_before + runner.logger.tot_timesteps,
+        **runner.env.action_map.to_meta(),
         "train_config": json.loads(json.dumps(dataclasses.asdict(cfg), default=str)),
     }
     p = cfg.ppo

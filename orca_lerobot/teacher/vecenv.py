@@ -10,6 +10,7 @@ from tensordict import TensorDict
 from orca_lerobot import hand
 from orca_lerobot.sim.batch import CubeRotationBatch, SimConfig
 from orca_lerobot.sim.task import REWARD_TERMS
+from orca_lerobot.teacher.action_space import ActionMap
 
 # Actor observation sets of the three PPO policies of the paper (the critic sees "critic").
 ACTOR_GROUPS = {
@@ -71,11 +72,15 @@ def proprio_vector(obs: dict[str, np.ndarray], source: str = "joint") -> np.ndar
 
 
 class OrcaVecEnv(VecEnv):
-    def __init__(self, cfg: SimConfig, actor: str = "teacher", device: str = "cpu"):
+    def __init__(
+        self, cfg: SimConfig, actor: str = "teacher", device: str = "cpu", action_map: ActionMap | None = None
+    ):
+        """``action_map``: the actor's action space (training); None: actions are the task's own."""
         if actor not in ACTOR_GROUPS:
             raise ValueError(f"actor must be one of {sorted(ACTOR_GROUPS)}, got {actor!r}")
         self.sim = CubeRotationBatch(cfg)
         self.actor = actor
+        self.action_map = action_map
         self.num_envs = cfg.num_envs
         self.num_actions = hand.NUM_JOINTS
         self.max_episode_length = self.sim.max_steps
@@ -110,7 +115,10 @@ class OrcaVecEnv(VecEnv):
         return self._tensordict()
 
     def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
-        obs, reward, terminated, truncated, info = self.sim.step(actions.detach().cpu().numpy())
+        a = actions.detach().cpu().numpy()
+        if self.action_map is not None:
+            a = self.action_map.to_task(a)
+        obs, reward, terminated, truncated, info = self.sim.step(a)
         self._obs = obs
         done_ids = info.get("done_ids", np.zeros(0, dtype=int))
         if len(done_ids):

@@ -55,6 +55,10 @@ class PTConfig(PreTrainedConfig):
     optimizer_lr: float = 1e-5
     optimizer_weight_decay: float = 0.01
     optimizer_grad_clip_norm: float = 10.0
+    # Inference outside training runs the network traced, frozen and optimized for inference
+    # (oneDNN-prepacked weights; one trace per batch size): 1.7x faster at batch 1 on one thread
+    # here (scripts/bench_pt.py), same outputs within 1e-5.
+    optimized_inference: bool = True
     push_to_hub: bool = False  # datasets and policies are local unless asked (no network here)
     normalization_mapping: dict[str, NormalizationMode] = field(
         default_factory=lambda: {"STATE": NormalizationMode.MEAN_STD, "ACTION": NormalizationMode.MEAN_STD}

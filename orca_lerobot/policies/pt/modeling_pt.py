@@ -15,6 +15,7 @@ dataset statistics the policy keeps as buffers).
 from __future__ import annotations
 
 import math
+import warnings
 from collections import deque
 
 import torch
@@ -63,26 +64,46 @@ class Tokenizer(nn.Module):
         return tokens + self.pos
 
 
+class EncoderLayer(nn.Module):
+    """Pre-norm transformer encoder layer (as ``nn.TransformerEncoderLayer(norm_first=True)``,
+    GELU), with attention written as two matmuls: at 16 tokens PyTorch's CPU flash-attention
+    backward took 42% of a training step. ``n_out`` computes only the last ``n_out`` positions'
+    outputs (keys and values still see every token): the last layer needs only the queries."""
+
+    def __init__(self, cfg: PTConfig):
+        super().__init__()
+        d = cfg.dim_model
+        self.n_heads, self.dropout = cfg.n_heads, cfg.dropout
+        self.norm1, self.norm2 = nn.LayerNorm(d), nn.LayerNorm(d)
+        self.qkv = nn.Linear(d, 3 * d)
+        self.out = nn.Linear(d, d)
+        self.ff = nn.Sequential(nn.Linear(d, cfg.dim_feedforward), nn.GELU(), nn.Linear(cfg.dim_feedforward, d))
+
+    def forward(self, x: Tensor, n_out: int | None = None) -> Tensor:
+        b, n, d = x.shape
+        q, k, v = self.qkv(self.norm1(x)).view(b, n, 3, self.n_heads, d // self.n_heads).permute(2, 0, 3, 1, 4)
+        if n_out is not None:
+            q, x = q[:, :, -n_out:], x[:, -n_out:]
+        attn = torch.softmax((q @ k.transpose(-1, -2)) * (d // self.n_heads) ** -0.5, dim=-1)
+        attn = nn.functional.dropout(attn, self.dropout, self.training)
+        h = (attn @ v).transpose(1, 2).reshape(b, -1, d)
+        x = x + nn.functional.dropout(self.out(h), self.dropout, self.training)
+        return x + nn.functional.dropout(self.ff(self.norm2(x)), self.dropout, self.training)
+
+
 class TransformerEncoder(nn.Module):
     def __init__(self, cfg: PTConfig, n_queries: int):
         super().__init__()
-        layer = nn.TransformerEncoderLayer(
-            cfg.dim_model,
-            cfg.n_heads,
-            cfg.dim_feedforward,
-            cfg.dropout,
-            activation="gelu",
-            batch_first=True,
-            norm_first=True,
-        )
-        self.encoder = nn.TransformerEncoder(layer, cfg.n_encoder_layers, enable_nested_tensor=False)
+        self.layers = nn.ModuleList(EncoderLayer(cfg) for _ in range(cfg.n_encoder_layers))
         self.queries = nn.Parameter(torch.randn(1, n_queries, cfg.dim_model) * 0.02)
         self.norm = nn.LayerNorm(cfg.dim_model)
         self.n_queries = n_queries
 
     def forward(self, tokens: Tensor) -> Tensor:
         x = torch.cat([tokens, self.queries.expand(len(tokens), -1, -1)], 1)
-        return self.norm(self.encoder(x)[:, -self.n_queries :])  # (B, n_queries, D)
+        for i, layer in enumerate(self.layers):
+            x = layer(x, self.n_queries if i == len(self.layers) - 1 else None)
+        return self.norm(x)  # (B, n_queries, D)
 
 
 class MLPEncoder(nn.Module):
@@ -118,6 +139,18 @@ def transformer_parameter_count(cfg: PTConfig, n_queries: int) -> int:
     return sum(p.numel() for p in TransformerEncoder(cfg, n_queries).parameters())
 
 
+class _Heads(nn.Module):
+    """The policy's network as a function of positional tensors, for tracing."""
+
+    def __init__(self, policy: PTPolicy, keys: list[str]):
+        super().__init__()
+        self.policy, self.keys = policy, keys
+
+    def forward(self, *inputs: Tensor) -> tuple[Tensor, ...]:
+        out = self.policy._encode(dict(zip(self.keys, inputs, strict=True)))
+        return tuple(out[h] for h in self.policy.head_names)
+
+
 class PTPolicy(PreTrainedPolicy):
     config_class = PTConfig
     name = "pt"
@@ -148,6 +181,7 @@ class PTPolicy(PreTrainedPolicy):
         self.heads = nn.ModuleDict({h: nn.Linear(config.dim_model, self.heads_out[h]) for h in self.head_names})
         self._init_target_stats(dataset_stats)
         self.last_reconstruction: dict[str, Tensor] = {}
+        self._traced = {}
         self.reset()
 
     # ------------------------------------------------------------------ normalization of targets
@@ -207,9 +241,30 @@ class PTPolicy(PreTrainedPolicy):
                 logs[f"loss_{name}"] = term.item()
         return loss, logs
 
+    def train(self, mode: bool = True) -> PTPolicy:
+        self._traced: dict[tuple, torch.jit.ScriptModule] = {}  # weights may change: trace again
+        return super().train(mode)
+
+    def load_state_dict(self, *args, **kwargs):
+        self._traced = {}
+        return super().load_state_dict(*args, **kwargs)
+
+    def _encode_optimized(self, batch: dict[str, Tensor]) -> dict[str, Tensor]:
+        """``_encode`` through a TorchScript trace frozen for inference, one per input shape set."""
+        keys = [k for k in self.config.input_features if k in batch]
+        inputs = tuple(batch[k].float() for k in keys)
+        shapes = tuple(tuple(x.shape) for x in inputs)
+        if shapes not in self._traced:
+            module = _Heads(self, keys).eval()
+            with torch.jit.optimized_execution(True), warnings.catch_warnings():
+                warnings.simplefilter("ignore", torch.jit.TracerWarning)
+                self._traced[shapes] = torch.jit.optimize_for_inference(torch.jit.trace(module, inputs))
+        return dict(zip(self.head_names, self._traced[shapes](*inputs), strict=True))
+
     @torch.no_grad()
     def predict_action_chunk(self, batch: dict[str, Tensor], **kwargs) -> Tensor:
-        out = self._encode(batch)
+        fast = self.config.optimized_inference and not self.training and not torch.is_autocast_enabled("cpu")
+        out = self._encode_optimized(batch) if fast else self._encode(batch)
         self.last_reconstruction = {
             name: self._denormalize_target(name, out[name]) for name in RECON_TARGETS if name in out
         }

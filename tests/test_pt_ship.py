@@ -1,0 +1,131 @@
+"""Shipping a train-pt run into policies/<name> (ship-policy) and the script that trains and ships every student."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from orca_lerobot.eval.harness import mean_pm_std
+from orca_lerobot.eval.tables import pt_train_flags
+
+NAME = "pt_motor_w3"  # a variant with a non-default window, so the card's title says which
+TINY = [  # a tiny network (make_report's QUICK_PT_FLAGS): plumbing, not learning
+    "--policy.dim_model=32",
+    "--policy.dim_feedforward=64",
+    "--policy.n_encoder_layers=1",
+    "--policy.lstm_layers=1",
+]
+
+
+@pytest.fixture(scope="module")
+def shipped(tiny_dataset, tmp_path_factory):
+    from orca_lerobot.student.train import main as train_pt
+    from orca_lerobot.teacher.ship import ship
+
+    tmp = tmp_path_factory.mktemp("ship")
+    run = tmp / "train" / NAME
+    train_pt(
+        [
+            *pt_train_flags(NAME),
+            *TINY,
+            "--dataset.repo_id=local/tiny",
+            f"--dataset.root={tiny_dataset['root']}",
+            "--steps=6",
+            "--batch_size=8",
+            "--policy.optimizer_lr=1e-3",
+            f"--output_dir={run}",
+            "--policy.device=cpu",
+            "--wandb.enable=false",
+            "--log_freq=1",
+            "--save_freq=6",
+            "--seed=0",
+        ]
+    )
+    return run, ship(run, tmp / "policies" / NAME, trials=1, seconds=1.0)
+
+
+def test_shipped_folder_acts_as_the_run(shipped):
+    from orca_lerobot.data.schema import SIM_KEYS
+    from orca_lerobot.eval.lerobot_policy import LeRobotBatchPolicy
+    from orca_lerobot.policies.pt.configuration_pt import student_inputs
+    from orca_lerobot.policies.pt.modeling_pt import PTPolicy
+
+    run, out = shipped
+    for f in ("config.json", "model.safetensors", "policy_preprocessor.json", "policy_postprocessor.json"):
+        assert (out / f).is_file(), f
+    assert (out / "train_config.json").is_file() and (out / "loss_curve.csv").is_file()
+    assert (out / "loss_curve.png").stat().st_size > 0
+    model = run / "checkpoints" / "last" / "pretrained_model"
+    # the policy alone
+    a, b = PTPolicy.from_pretrained(out).eval(), PTPolicy.from_pretrained(model).eval()
+    assert a.config.sensor_source == "motor" and a.config.n_obs_steps == 3
+    torch.manual_seed(0)
+    frame = {k: torch.randn(2, f.shape[0]) for k, f in student_inputs("motor").items()}
+    assert torch.equal(a.select_action(frame), b.select_action(frame))
+    # with LeRobot's processors, as orca-lerobot evaluate and lerobot-eval load it
+    sim = {v: k for k, v in SIM_KEYS.items()}
+    rng = np.random.default_rng(0)
+    raw = {sim[k]: rng.normal(size=(2, f.shape[0])).astype(np.float32) for k, f in student_inputs("motor").items()}
+    pa, pb = LeRobotBatchPolicy.from_pretrained(out), LeRobotBatchPolicy.from_pretrained(model)
+    for _ in range(2):
+        assert np.array_equal(pa.act(None, raw), pb.act(None, raw))
+
+
+def test_card_holds_the_measured_numbers_and_the_train_command(shipped, tiny_dataset):
+    import draccus
+    from lerobot.configs.train import TrainPipelineConfig
+
+    from orca_lerobot.student.ship import train_command
+
+    run, out = shipped
+    card = (out / "README.md").read_text()
+    results = json.loads((out / "eval.json").read_text())
+    assert set(results) == {"55", "65"}
+    for cube, r in results.items():
+        row = f"| {cube} mm | " + " | ".join(mean_pm_std(r, k) for k in ("rpm", "ra", "dfsr", "dc")) + " |"
+        assert row in card
+        assert f"orca-lerobot evaluate --policy {out} --cube {cube} --trials 1 --seconds 1" in card
+        assert f"lerobot-eval --policy.path={out} --env.type=orca_cube --env.cube_size_mm={cube}" in card
+    assert card.startswith("# PT-Motor (T = 3): ") and f"`{NAME}`" in card
+    assert "Trained 6 steps, batch 8" in card and "![loss curve](loss_curve.png)" in card
+    assert f"`local/tiny` at `{tiny_dataset['root']}`: {tiny_dataset['episodes']} episodes" in card
+    last = (run / "loss_curve.csv").read_text().splitlines()[-1].split(",")
+    assert f"loss {float(last[2]):.4f}" in card  # the final loss, from the curve
+    command = train_command(json.loads((out / "train_config.json").read_text()))
+    assert command in card and command.startswith("orca-lerobot train-pt --policy.type=pt")
+    for flag in [*pt_train_flags(NAME), *TINY, "--steps=6", "--batch_size=8", "--policy.optimizer_lr=0.001"]:
+        assert flag in command.split(), flag
+    # the command parses back into the run's config
+    import orca_lerobot.policies.pt.configuration_pt  # noqa: F401  registers --policy.type=pt
+
+    args = command.split()[2:]
+    cfg = draccus.parse(TrainPipelineConfig, args=args)
+    saved = json.loads((out / "config.json").read_text())
+    for k in ("sensor_source", "n_obs_steps", "encoder", "reconstruction", "dim_model", "optimizer_lr"):
+        assert getattr(cfg.policy, k) == saved[k], k
+    assert (cfg.steps, cfg.batch_size, cfg.dataset.root) == (6, 8, str(tiny_dataset["root"]))
+
+
+def _script():
+    path = Path(__file__).resolve().parents[1] / "scripts" / "train_students.py"
+    spec = importlib.util.spec_from_file_location("train_students", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_train_students_names_a_missing_dataset_and_builds_each_variants_command(tmp_path):
+    mod = _script()
+    missing = tmp_path / "no_such_dataset"
+    with pytest.raises(SystemExit, match=str(missing)):
+        mod.main(["--names", "pt_joint", "--dataset-root", str(missing), "--train-root", str(tmp_path / "t")])
+    args, extra = mod.parse(["--names", "pt_joint", "pt_motor_lstm", "--steps", "7", "--policy.use_amp=true"])
+    assert args.names == ["pt_joint", "pt_motor_lstm"] and args.batch_size == 256  # from the base config
+    cmd = mod.train_args("pt_motor_lstm", args, extra)
+    assert cmd[0] == "--config_path=configs/pt/pt_joint_cpu.yaml" and "--steps=7" in cmd
+    assert set(pt_train_flags("pt_motor_lstm")) <= set(cmd) and "--policy.use_amp=true" in cmd
+    assert f"--output_dir={Path('outputs/train/pt_motor_lstm')}" in cmd
+    assert mod.parse([])[0].names == mod.PT_NAMES and len(mod.PT_NAMES) == 11

@@ -7,9 +7,12 @@ sim:
   cube_size_mm: 55
   nthread: 1
   seed: 2
+  task:
+    command:
+      random_sign: false  # as the teacher's (configs/teacher.yaml)
 checkpoint_minutes: 3.0
 eval_interval: 50
 # the teacher's curriculum (configs/teacher.yaml), so all three PPO policies train under one rule
 ramp_iterations: 1000
 ramp_terms: [pos, mag, smooth, vel, act, rate]
-action_scale: 0.6
+action_scale: null

@@ -1,8 +1,9 @@
 """PT speed on this machine, one run, one JSON (``make bench-pt``).
 
 * inference: one 20 Hz control step at batch 1 on one thread (LeRobot preprocessor ->
-  ``select_action`` -> postprocessor), p50 / p99 over 1,000 steps, beside the same network
-  exported to ONNX and run by onnxruntime (one thread);
+  ``select_action`` -> postprocessor), p50 / p99 over 1,000 steps, eager PyTorch (the baseline)
+  against the policy's default optimized inference (a frozen TorchScript trace), beside the same
+  network exported to ONNX and run by onnxruntime (one thread);
 * training: samples/s of PT's training step (forward, backward, AdamW) at batch 256, T = 10, in
   fp32 and in bf16 autocast (AMX where the CPU has it);
 * data: samples/s that ``FastWindowDataset`` (+ the preprocessor) serves, against LeRobot's own
@@ -48,29 +49,37 @@ class OnnxPT(torch.nn.Module):
 
 
 def bench_inference(policy, pre, post, steps: int) -> dict:
+    """The control step and the network alone, eager (the baseline) and optimized (the default)."""
     from orca_lerobot.policies.pt.configuration_pt import student_inputs
 
     feats = student_inputs(policy.config.sensor_source)
     frames = [{k: torch.randn(1, f.shape[0]) for k, f in feats.items()} for _ in range(steps + 50)]
-    policy.reset()
-    ts = []
-    with torch.inference_mode():
-        for i, f in enumerate(frames):
-            t = time.perf_counter()
-            post(policy.select_action(pre(f)))
-            if i >= 50:
-                ts.append(time.perf_counter() - t)
-    out = {"torch_control_step": percentiles(ts)}
-    windows = [torch.randn(1, policy.config.n_obs_steps, f.shape[0]) for f in feats.values()]
-    ts = []
-    with torch.inference_mode():
-        for i in range(steps + 50):
-            t = time.perf_counter()
-            policy._encode(dict(zip(feats, windows, strict=True)))
-            if i >= 50:
-                ts.append(time.perf_counter() - t)
-    out["torch_network_only"] = percentiles(ts)
-    out["onnxruntime_network_only"] = bench_onnx(policy, windows, steps)
+    windows = {k: torch.randn(1, policy.config.n_obs_steps, f.shape[0]) for k, f in feats.items()}
+    out = {}
+    for mode, optimized in (("eager", False), ("optimized", True)):
+        policy.config.optimized_inference = optimized
+        policy.reset()
+        ts = []
+        with torch.inference_mode():
+            for i, f in enumerate(frames):
+                t = time.perf_counter()
+                post(policy.select_action(pre(f)))
+                if i >= 50:
+                    ts.append(time.perf_counter() - t)
+        out[f"torch_{mode}_control_step"] = percentiles(ts)
+        ts = []
+        with torch.inference_mode():
+            for i in range(steps + 50):
+                t = time.perf_counter()
+                policy.predict_action_chunk(windows)
+                if i >= 50:
+                    ts.append(time.perf_counter() - t)
+        out[f"torch_{mode}_network_only"] = percentiles(ts)
+    policy.config.optimized_inference = True
+    out["onnxruntime_network_only"] = bench_onnx(policy, list(windows.values()), steps)
+    base, fast = out["torch_eager_control_step"], out["torch_optimized_control_step"]
+    out["optimized_over_eager_p50"] = round(base["p50_ms"] / fast["p50_ms"], 2)
+    out["optimized_over_eager_p99"] = round(base["p99_ms"] / fast["p99_ms"], 2)
     return out
 
 
@@ -117,6 +126,7 @@ def bench_training(policy, batch: dict, steps: int) -> dict:
         dt = (time.perf_counter() - t) / steps
         out[mode] = {"step_s": round(dt, 4), "samples_per_s": round(len(batch["action"]) / dt)}
     policy.eval()
+    out["bf16_over_fp32"] = round(out["bf16_autocast"]["samples_per_s"] / out["fp32"]["samples_per_s"], 2)
     return out
 
 
@@ -180,7 +190,7 @@ def main() -> None:
         train = bench_training(policy, batch, args.train_steps)
         result["training_batch256_T10"] = {"threads": threads, **train}
         result["data"] = data
-        best = max(v["samples_per_s"] for v in train.values())
+        best = max(v["samples_per_s"] for v in train.values() if isinstance(v, dict))
         result["data"]["loader_over_training"] = round(data["fast_window_dataset_samples_per_s"] / best, 1)
         result["targets"] = {
             "inference_p99_ms": "<= 2",

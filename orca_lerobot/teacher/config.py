@@ -56,10 +56,10 @@ class TrainConfig:
     # r_mag pays for in either direction.  So the holding rewards ramp in and "smooth" never does.
     ramp_iterations: int = 1000
     ramp_terms: list[str] = field(default_factory=lambda: ["pos", "mag", "vel", "act", "rate"])
-    # The actor's action space (teacher.action_space): a residual of action_scale radians around
-    # the pre-grasp home pose, as MuJoCo Playground's LEAP-hand rotate-z (0.6); None is the paper's
-    # absolute mapping over the ROM, which explored mostly far from the cube here (session 1:
-    # <= 1 RPM in 35 min with every curriculum tried).
-    action_scale: float | None = 0.6
+    # The actor's action space (teacher.action_space). None: the paper's absolute mapping over the
+    # ROM. A float: a residual of that many radians around the pre-grasp home pose, as MuJoCo
+    # Playground's LEAP-hand rotate-z (0.6). Measured here, the paper's mapping learned a 7 RPM
+    # gait (about -z) in 34 min; the residual turned the cube < 0.3 RPM in 8-min runs.
+    action_scale: float | None = None
     torch_threads: int = 1
     quiet: bool = True  # one progress line per iteration instead of rsl_rl's block

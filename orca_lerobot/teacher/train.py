@@ -43,6 +43,7 @@ CURVE_FIELDS = (
     "eval_ra",
     "eval_dfsr",
     "eval_dc",
+    "eval_rpm_neg",
 )
 
 
@@ -137,11 +138,13 @@ class TeacherRunner(OnPolicyRunner):
         }
         if it % cfg.eval_interval == 0:
             self.last_eval = self.evaluate()
-            for k in ("rpm", "ra", "dfsr", "dc"):
+            for k in ("rpm", "ra", "dfsr", "dc", "rpm_neg"):
                 row[f"eval_{k}"] = round(self.last_eval[k]["mean"], 3)
                 self.logger.writer.add_scalar(f"Eval/{k}", self.last_eval[k]["mean"], it)
             self._append_curve(row)
-        rpm = f" | eval {format_metrics(self.last_eval)}" if self.last_eval and it % cfg.eval_interval == 0 else ""
+        rpm = ""
+        if self.last_eval and it % cfg.eval_interval == 0:
+            rpm = f" | eval {format_metrics(self.last_eval)} | -z RPM {self.last_eval['rpm_neg']['mean']:.2f}"
         print(
             f"[{cfg.actor}] it {it} | {row['wall_minutes']:.1f} min | {row['env_steps'] / 1e6:.2f}M steps | "
             f"{row['steps_per_s']} steps/s (learn {100 * row['learn_fraction']:.0f}%) | return {ret:.1f} | "
@@ -155,6 +158,12 @@ class TeacherRunner(OnPolicyRunner):
     def _append_curve(self, row: dict) -> None:
         path = self.run_dir / CURVE
         new = not path.exists()
+        if not new and path.open().readline().strip().split(",") != list(CURVE_FIELDS):  # an older run's columns
+            rows = list(csv.DictReader(path.open()))
+            with path.open("w", newline="") as f:
+                w = csv.DictWriter(f, fieldnames=CURVE_FIELDS)
+                w.writeheader()
+                w.writerows({k: r.get(k, "") for k in CURVE_FIELDS} for r in rows)
         with path.open("a", newline="") as f:
             w = csv.DictWriter(f, fieldnames=CURVE_FIELDS)
             if new:
@@ -162,14 +171,18 @@ class TeacherRunner(OnPolicyRunner):
             w.writerow({k: row.get(k, "") for k in CURVE_FIELDS})
 
     def evaluate(self) -> dict:
-        """Deterministic actions at +1.5 rad/s, a short version of the paper's protocol."""
+        """Deterministic actions at +1.5 rad/s (a short version of the paper's protocol), and the
+        RPM at -1.5 rad/s beside it: a hand is not symmetric, and PPO may learn one direction first."""
         cfg = self.train_cfg
-        sim = trial_sim_config(
-            cfg.sim.cube_size_mm or 55, cfg.eval_envs, cfg.eval_seconds, seed=10_000, speed=1.5, nthread=1, base=cfg.sim
-        )
         policy = RslRlPolicy(self.alg.get_policy(), cfg.actor, self.env.action_map.to_meta())
         try:
-            return run_trials(policy, sim)
+            out = {}
+            for speed in (1.5, -1.5):
+                sim = trial_sim_config(
+                    cfg.sim.cube_size_mm or 55, cfg.eval_envs, cfg.eval_seconds, 10_000, speed, nthread=1, base=cfg.sim
+                )
+                out[speed] = run_trials(policy, sim)
+            return {**out[1.5], "rpm_neg": out[-1.5]["rpm"]}
         finally:
             self.alg.train_mode()
 
@@ -202,6 +215,8 @@ class TeacherRunner(OnPolicyRunner):
         state = torch.load(path, weights_only=False, map_location="cpu")
         self.alg.load(state, None, strict=True)
         self.current_learning_iteration = state["iter"] + 1
+        ramp = self.train_cfg.ramp_iterations
+        self.env.sim.ramp_scale = min(1.0, self.current_learning_iteration / ramp) if ramp > 0 else 1.0
         info = state["infos"]
         self.wall_before = info["wall_minutes"]
         self.env_steps_before = info["env_steps"]

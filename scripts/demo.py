@@ -81,6 +81,7 @@ def train_student(cfg: DemoConfig) -> tuple[Path, str]:
         f"--save_freq={cfg.train_steps}",
         f"--log_freq={max(1, cfg.train_steps // 30)}",
         "--policy.optimizer_lr=1e-4",
+        "--policy.use_amp=true",  # bf16 autocast (AMX), as configs/pt/pt_joint_cpu.yaml
         f"--seed={cfg.seed}",
     ]
     train_pt(args)

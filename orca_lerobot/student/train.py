@@ -5,7 +5,7 @@ It takes ``lerobot-train``'s own config and flags (``TrainPipelineConfig``: ``--
 ``--policy.path`` to fine-tune ...) and runs LeRobot's own pieces: ``make_policy``,
 ``make_pre_post_processors``, ``make_optimizer_and_scheduler``, ``update_policy`` (the training
 step of ``lerobot-train``), ``save_checkpoint``.  Only the data path differs: LeRobot's reader
-serves about 25 windows/s here, ``FastWindowDataset`` the same items at >100k/s.  The output
+serves about 30 windows/s here, ``FastWindowDataset`` the same items at >100k/s.  The output
 folder is ``lerobot-train``'s (``checkpoints/<step>/pretrained_model``), plus TensorBoard logs
 and ``loss_curve.csv``.
 """

@@ -34,10 +34,9 @@ class RewardConfig:
     w_vel: float = -1e-5
     w_act: float = -2e-4
     w_rate: float = -0.075
-    # Not one of the paper's seven: a penalty on the step that drops the cube (0 = the paper's
-    # reward, where a drop costs only the episode's remaining rewards). The paper's holding terms
-    # make that loss large; with them ramped in late (teacher curriculum) a drop costs nothing,
-    # so the teacher config sets one, as MuJoCo Playground's rotate-z does (termination -100).
+    # Not one of the paper's seven: a penalty on the step that drops the cube, as MuJoCo
+    # Playground's rotate-z has (termination -100). 0, the paper's reward, where a drop costs the
+    # episode's remaining rewards, is what the shipped teacher uses; -4000 did not help here.
     w_drop: float = 0.0
 
 

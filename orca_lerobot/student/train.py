@@ -20,13 +20,14 @@ import torch
 from tqdm import tqdm
 
 
-def mixed_precision(policy_cfg) -> str:
+def autocast_dtype(policy_cfg) -> torch.dtype | None:
     """lerobot-train's rule: a policy's ``use_amp`` turns on the device's autocast dtype (bf16 on a
-    CPU, where AMX runs it: 2-3x faster here than fp32 for PT's training step)."""
+    CPU, where AMX runs PT's training step 2.2-2.5x faster than fp32 here). Applied with
+    ``torch.autocast`` around LeRobot's ``update_policy`` rather than through the Accelerator,
+    whose process-wide state cannot change precision between two in-process runs (demo, report)."""
     if not getattr(policy_cfg, "use_amp", False):
-        return "no"
-    dtype = torch.get_autocast_dtype(torch.device(policy_cfg.device or "cpu").type)
-    return {torch.bfloat16: "bf16", torch.float16: "fp16"}[dtype]
+        return None
+    return torch.get_autocast_dtype(torch.device(policy_cfg.device or "cpu").type)
 
 
 def resolve_delta_indices(policy_cfg, features: dict) -> dict[str, list[int]]:
@@ -69,7 +70,8 @@ def train(cfg, torch_threads: int | None = None) -> Path:
     kwargs = {} if cfg.policy.pretrained_path else {"dataset_stats": dataset.meta.stats}
     pre, post = make_pre_post_processors(policy_cfg=cfg.policy, pretrained_path=cfg.policy.pretrained_path, **kwargs)
     optimizer, scheduler = make_optimizer_and_scheduler(cfg, policy)
-    accelerator = Accelerator(cpu=True, mixed_precision=mixed_precision(cfg.policy))
+    accelerator = Accelerator(cpu=True)
+    amp = autocast_dtype(cfg.policy)
     policy, optimizer = accelerator.prepare(policy, optimizer)
     metrics = {k: AverageMeter(k, ":.3f") for k in ("loss", "grad_norm", "lr", "update_s", "dataloading_s")}
     tracker = MetricsTracker(cfg.batch_size, dataset.num_frames, dataset.num_episodes, metrics, accelerator=accelerator)
@@ -88,9 +90,10 @@ def train(cfg, torch_threads: int | None = None) -> Path:
         batch = pre(dataset.batch(order[cursor : cursor + cfg.batch_size]))
         cursor += cfg.batch_size
         tracker.dataloading_s = time.perf_counter() - t_data
-        tracker, logs = update_policy(
-            tracker, policy, batch, optimizer, cfg.optimizer.grad_clip_norm, accelerator, scheduler
-        )
+        with torch.autocast("cpu", dtype=amp or torch.bfloat16, enabled=amp is not None):
+            tracker, logs = update_policy(
+                tracker, policy, batch, optimizer, cfg.optimizer.grad_clip_norm, accelerator, scheduler
+            )
         if step % max(1, cfg.log_freq) == 0 or step == cfg.steps:
             row = {
                 "step": step,

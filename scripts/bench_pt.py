@@ -190,7 +190,7 @@ def main() -> None:
         train = bench_training(policy, batch, args.train_steps)
         result["training_batch256_T10"] = {"threads": threads, **train}
         result["data"] = data
-        best = max(v["samples_per_s"] for v in train.values() if isinstance(v, dict))
+        best = max(train[mode]["samples_per_s"] for mode in ("fp32", "bf16_autocast"))
         result["data"]["loader_over_training"] = round(data["fast_window_dataset_samples_per_s"] / best, 1)
         result["targets"] = {
             "inference_p99_ms": "<= 2",

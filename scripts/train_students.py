@@ -119,7 +119,9 @@ def finished_as_asked(run: Path, name: str, args: argparse.Namespace, extra: lis
     with log.open() as f:
         first = f.readline().rstrip("\n")
     finished = json.loads(step.read_text())["step"] == json.loads(cfg.read_text()).get("steps")
-    return finished and shlex.split(first)[4:] == train_args(name, args, extra)
+    expected = train_args(name, args, extra)
+    prefix = len(train_command(name, args, extra)) - len(expected)  # interpreter, -m, module, train-pt
+    return finished and shlex.split(first)[prefix:] == expected
 
 
 def plan(args: argparse.Namespace, extra: list[str]) -> dict[str, str]:

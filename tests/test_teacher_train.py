@@ -133,11 +133,11 @@ def test_residual_actions_are_around_home_and_ship_with_the_policy(tmp_path):
     from orca_lerobot.teacher.policy import RslRlPolicy, export_random_actor
 
     home = TaskConfig().home_pose()
-    amap = ActionMap.residual(0.6, home)
+    amap = ActionMap.from_scale(0.6, home)
     assert np.allclose(hand.action_to_joint(amap.to_task(np.zeros((1, 17)))), home)
     full = hand.action_to_joint(amap.to_task(np.ones((1, 17))))
     assert np.allclose(full, hand.clamp_to_rom(home + 0.6))  # scale in radians, clamped to the ROM
-    assert np.allclose(ActionMap.residual(None, home).to_task(np.full((1, 17), 0.3)), 0.3)  # the paper's map
+    assert np.allclose(ActionMap.from_scale(None, home).to_task(np.full((1, 17), 0.3)), 0.3)  # the paper's map
 
     out = export_random_actor(tmp_path / "actor")
     cfg = json.loads((out / "config.json").read_text())

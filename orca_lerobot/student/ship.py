@@ -317,6 +317,6 @@ def shipped_summary(folder: str | Path) -> dict:
     return {
         "steps": int(rows[-1]["step"]) if rows else None,
         "loss": float(rows[-1]["loss"]) if rows else None,
-        **{f"rpm_{c}": ev[str(c)]["rpm"]["mean"] if str(c) in ev else None for c in (55, 65)},
-        **{f"rpm_{c}_std": ev[str(c)]["rpm"]["std"] if str(c) in ev else None for c in (55, 65)},
+        **{f"rpm_{c}": ev[str(c)]["rpm"]["mean"] if str(c) in ev else None for c in CUBES},
+        **{f"rpm_{c}_std": ev[str(c)]["rpm"]["std"] if str(c) in ev else None for c in CUBES},
     }

@@ -41,5 +41,6 @@ class ActionMap:
         return cls(meta.get("action_scale"), tuple(meta.get("action_home", ())))
 
     @classmethod
-    def residual(cls, scale: float | None, home: np.ndarray) -> ActionMap:
+    def from_scale(cls, scale: float | None, home: np.ndarray) -> ActionMap:
+        """The map of a training config's ``action_scale`` (None: the paper's absolute mapping)."""
         return cls(scale, tuple(float(x) for x in home) if scale is not None else ())

@@ -158,12 +158,8 @@ class TeacherRunner(OnPolicyRunner):
     def _append_curve(self, row: dict) -> None:
         path = self.run_dir / CURVE
         new = not path.exists()
-        if not new and path.open().readline().strip().split(",") != list(CURVE_FIELDS):  # an older run's columns
-            rows = list(csv.DictReader(path.open()))
-            with path.open("w", newline="") as f:
-                w = csv.DictWriter(f, fieldnames=CURVE_FIELDS)
-                w.writeheader()
-                w.writerows({k: r.get(k, "") for k in CURVE_FIELDS} for r in rows)
+        if not new:
+            upgrade_curve_columns(path)
         with path.open("a", newline="") as f:
             w = csv.DictWriter(f, fieldnames=CURVE_FIELDS)
             if new:
@@ -228,6 +224,20 @@ class TeacherRunner(OnPolicyRunner):
         return True
 
 
+def upgrade_curve_columns(path: Path) -> None:
+    """An older run's learning curve gets today's columns (empty where it had none), so a resumed
+    run appends rows that line up."""
+    with path.open(newline="") as f:
+        reader = csv.DictReader(f)
+        if reader.fieldnames == list(CURVE_FIELDS):
+            return
+        rows = list(reader)
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=CURVE_FIELDS)
+        w.writeheader()
+        w.writerows({k: r.get(k, "") for k in CURVE_FIELDS} for r in rows)
+
+
 def measure_env_only(env: OrcaVecEnv, seconds: float = 3.0) -> float:
     """Env steps/s with random actions, no learning: the baseline for the learning overhead."""
     n, t0, steps = env.num_envs, time.perf_counter(), 0
@@ -254,7 +264,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     _stop_on_sigterm()
     torch.set_num_threads(cfg.torch_threads)
     torch.manual_seed(cfg.sim.seed)
-    action_map = ActionMap.residual(cfg.action_scale, cfg.sim.task.home_pose())
+    action_map = ActionMap.from_scale(cfg.action_scale, cfg.sim.task.home_pose())
     env = OrcaVecEnv(cfg.sim, actor=cfg.actor, action_map=action_map)
     runner = TeacherRunner(env, cfg)
     run_dir = runner.run_dir

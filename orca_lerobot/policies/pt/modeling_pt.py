@@ -266,9 +266,11 @@ class PTPolicy(PreTrainedPolicy):
         fast = self.config.optimized_inference and not self.training and not torch.is_autocast_enabled("cpu")
         out = self._encode_optimized(batch) if fast else self._encode(batch)
         self.last_reconstruction = {
-            name: self._denormalize_target(name, out[name]) for name in RECON_TARGETS if name in out
+            name: self._denormalize_target(name, out[name]).float() for name in RECON_TARGETS if name in out
         }
-        return out["action"][:, None]
+        # float32 whatever the autocast: lerobot-eval runs use_amp policies under torch.autocast and
+        # calls .numpy() on the action, which has no bfloat16
+        return out["action"][:, None].float()
 
     @torch.no_grad()
     def select_action(self, batch: dict[str, Tensor], **kwargs) -> Tensor:

@@ -2,15 +2,24 @@
 
 Each subcommand takes a draccus config (``--config FILE`` plus ``--key.sub=value`` overrides),
 the way LeRobot's own CLIs do, and imports its stage lazily so that ``--help`` stays fast.
+
+A failure is one line on stderr naming the file, field or flag, with a non-zero exit; ``--debug``
+(anywhere on the line) or ``ORCA_DEBUG=1`` lets the exception and its traceback through.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import shlex
 import sys
 from pathlib import Path
+
+DEBUG_ENV = "ORCA_DEBUG"
+# flags whose values start with "-": argparse would read "--direction -z" as two flags
+DASH_VALUES = {"--direction": ("-z", "+z")}
 
 
 def _parse(config_class, config: str | None, overrides: list[str]):
@@ -18,7 +27,33 @@ def _parse(config_class, config: str | None, overrides: list[str]):
 
     if config is not None and not Path(config).is_file():
         raise SystemExit(f"config file not found: {config}")
-    return draccus.parse(config_class=config_class, config_path=config, args=overrides)
+    try:
+        return draccus.parse(config_class=config_class, config_path=config, args=overrides)
+    except draccus.utils.DraccusException as exc:
+        where = f"{config}" if config else "overrides"
+        raise ValueError(f"{where}: {exc} (overrides: {' '.join(overrides) or 'none'})") from exc
+
+
+def join_dash_values(argv: list[str]) -> list[str]:
+    """``--direction -z`` as ``--direction=-z``, so that the README's spelling parses."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a in DASH_VALUES and i + 1 < len(argv) and argv[i + 1] in DASH_VALUES[a]:
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(a)
+            i += 1
+    return out
+
+
+def one_line(exc: BaseException) -> str:
+    """The first line of an exception's message, with a count of the lines left out."""
+    lines = (str(exc).strip() or type(exc).__name__).splitlines()
+    more = f" (and {len(lines) - 1} more lines)" if len(lines) > 1 else ""
+    return lines[0] + more
 
 
 def cmd_train_teacher(args: argparse.Namespace, rest: list[str]) -> None:
@@ -59,9 +94,23 @@ def cmd_ship_policy(args: argparse.Namespace, rest: list[str]) -> None:
     print(f"shipped: {ship(args.run, args.out, trials=args.trials, seconds=args.seconds, seed=args.seed)}")
 
 
+def check_evaluate_flags(args: argparse.Namespace) -> None:
+    """Refused before anything loads: trials that never run would score DFSR 100%, DC 0."""
+    if args.trials <= 0:
+        raise SystemExit(f"evaluate: --trials must be a positive integer, got {args.trials}")
+    if not (math.isfinite(args.seconds) and args.seconds > 0):
+        raise SystemExit(f"evaluate: --seconds must be finite and > 0, got {args.seconds}")
+    if not (math.isfinite(args.speed) and args.speed > 0):
+        raise SystemExit(
+            f"evaluate: --speed is |omega*| in rad/s, finite and > 0 (the sign is --direction), got {args.speed}"
+        )
+
+
 def cmd_evaluate(args: argparse.Namespace, rest: list[str]) -> None:
     from orca_lerobot.eval.evaluate import evaluate_policy
+    from orca_lerobot.eval.metrics import strict_json
 
+    check_evaluate_flags(args)
     result = evaluate_policy(
         args.policy,
         cube_size_mm=args.cube,
@@ -73,8 +122,8 @@ def cmd_evaluate(args: argparse.Namespace, rest: list[str]) -> None:
     )
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
-    print(json.dumps(result))
+        Path(args.json).write_text(json.dumps(strict_json(result), indent=2, allow_nan=False) + "\n")
+    print(json.dumps(strict_json(result), allow_nan=False))
 
 
 def cmd_ingest_mcap(args: argparse.Namespace, rest: list[str]) -> None:
@@ -127,7 +176,15 @@ def cmd_aggregate_datasets(args: argparse.Namespace, rest: list[str]) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="orca-lerobot", description=__doc__.splitlines()[0])
+    """Parse and run one subcommand; its failure is one line unless ``--debug``/``ORCA_DEBUG=1``."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv or os.environ.get(DEBUG_ENV, "") not in ("", "0")
+    argv = join_dash_values([a for a in argv if a != "--debug"])
+    parser = argparse.ArgumentParser(
+        prog="orca-lerobot",
+        description=__doc__.splitlines()[0],
+        epilog=f"--debug (or {DEBUG_ENV}=1): show the traceback of a failure",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("train-teacher", help="PPO teacher or baseline (rsl_rl), resumable")
@@ -163,8 +220,8 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--trials", type=int, default=3)
     p.add_argument("--seconds", type=float, default=60.0)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--speed", type=float, default=1.5, help="|omega*| in rad/s")
-    p.add_argument("--direction", choices=("+z", "-z"), default="+z")
+    p.add_argument("--speed", type=float, default=1.5, help="|omega*| in rad/s, finite and > 0")
+    p.add_argument("--direction", choices=("+z", "-z"), default="+z", help="the sign of the command (-z or +z)")
     p.add_argument("--json", help="also write the result here")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_evaluate)
@@ -198,10 +255,15 @@ def main(argv: list[str] | None = None) -> None:
     p.set_defaults(func=cmd_aggregate_datasets)
 
     args, rest = parser.parse_known_args(argv)
-    args.command_line = shlex.join(["orca-lerobot", *(sys.argv[1:] if argv is None else argv)])
+    args.command_line = shlex.join(["orca-lerobot", *argv])
     if rest and args.command not in {"train-teacher", "collect", "ingest-mcap", "train-pt"}:
         parser.error(f"unrecognized arguments: {' '.join(rest)}")
-    args.func(args, rest)
+    try:
+        args.func(args, rest)
+    except Exception as exc:
+        if debug:
+            raise
+        raise SystemExit(f"orca-lerobot {args.command}: {one_line(exc)}  (--debug for the traceback)") from None
 
 
 if __name__ == "__main__":

@@ -177,7 +177,9 @@ def run(cfg: DemoConfig) -> Path:
     t = time.perf_counter()
     results = evaluate_all(cfg, student)
     seconds["evaluate"] = time.perf_counter() - t
-    (cfg.out / "results.json").write_text(json.dumps(results, indent=2) + "\n")
+    from orca_lerobot.eval.metrics import strict_json
+
+    (cfg.out / "results.json").write_text(json.dumps(strict_json(results), indent=2, allow_nan=False) + "\n")
     plot(results, cfg.out / "pt_joint" / "loss_curve.csv", cfg.out / "demo.png")
     path = report(cfg, data, origin, results, seconds)
     print(f"\ndataset: {data['root']}\npolicy:  {student}\nreport:  {path}\n")

@@ -57,4 +57,25 @@ def test_a_drop_mid_rotation():
 
 def test_no_motion_is_not_a_success_but_not_a_failure():
     s = run(0.0)
-    assert s["rpm"] == 0.0 and np.isnan(s["ra"]) and s["dfsr"] == 100.0
+    assert s["rpm"] == 0.0 and np.isnan(s["ra"]) and np.isnan(s["dfsr"])  # DFSR n/a, not 100%
+
+
+def test_omega_z_is_the_mean_yaw_rate_signed_by_the_command():
+    assert run(1.0)["omega_z"] == pytest.approx(1.0)
+    assert run(-1.0, direction=-1.0)["omega_z"] == pytest.approx(1.0)  # the commanded way
+    assert run(1.0, direction=-1.0)["omega_z"] == pytest.approx(-1.0)
+
+
+def test_dfsr_mean_skips_trials_without_rotation_or_drop():
+    from orca_lerobot.eval.metrics import mean_std
+
+    assert mean_std(np.array([np.nan, 50.0, 100.0])) == (75.0, 25.0)
+
+
+def test_strict_json_has_no_bare_nan():
+    import json
+
+    from orca_lerobot.eval.metrics import strict_json
+
+    text = json.dumps(strict_json({"a": float("nan"), "b": [np.float32(1.5), np.inf], "c": np.arange(2)}))
+    assert json.loads(text) == {"a": None, "b": [1.5, None], "c": [0, 1]}

@@ -3,27 +3,70 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 from orca_lerobot.eval.harness import BatchPolicy, format_metrics, run_trials, trial_sim_config
 
 
+class PolicyLoadError(ValueError):
+    """A policy folder that cannot be read; the message names the file."""
+
+
+def check_policy_files(path: Path) -> None:
+    """Every ``*.safetensors`` of the folder opens and reads whole: a truncated or corrupt file is
+    named here instead of deep inside the loader."""
+    from safetensors import safe_open
+
+    for f in sorted(path.glob("*.safetensors")):
+        try:
+            with safe_open(str(f), framework="numpy") as st:
+                for key in st.keys():
+                    st.get_tensor(key)
+        except Exception as exc:  # noqa: BLE001 - safetensors raises its own error types
+            raise PolicyLoadError(f"{f}: not a readable safetensors file ({exc})") from exc
+
+
+def read_policy_config(path: Path) -> dict:
+    cfg_file = path / "config.json"
+    if not cfg_file.is_file():
+        raise PolicyLoadError(f"{cfg_file} not found: --policy must be a policy folder")
+    try:
+        cfg = json.loads(cfg_file.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise PolicyLoadError(f"{cfg_file}: not JSON ({exc})") from exc
+    if not isinstance(cfg, dict):
+        raise PolicyLoadError(f"{cfg_file}: not a JSON object")
+    return cfg
+
+
 def load_policy(path: str | Path) -> BatchPolicy:
     """A shipped PPO folder (config.json type orca_rsl_rl_mlp) or a LeRobot pretrained_model."""
     path = Path(path)
-    cfg_file = path / "config.json"
-    if not cfg_file.is_file():
-        raise FileNotFoundError(f"{cfg_file} not found: --policy must be a policy folder")
-    kind = json.loads(cfg_file.read_text()).get("type")
+    kind = read_policy_config(path).get("type")
+    check_policy_files(path)
     from orca_lerobot.teacher.policy import POLICY_KIND, RslRlPolicy
 
-    if kind == POLICY_KIND:
-        return RslRlPolicy.from_dir(path)
-    if kind == "pt":
-        from orca_lerobot.eval.lerobot_policy import LeRobotBatchPolicy
+    try:
+        if kind == POLICY_KIND:
+            return RslRlPolicy.from_dir(path)
+        if kind == "pt":
+            from orca_lerobot.eval.lerobot_policy import LeRobotBatchPolicy
 
-        return LeRobotBatchPolicy.from_pretrained(path)
-    raise ValueError(f"{cfg_file}: unknown policy type {kind!r}")
+            return LeRobotBatchPolicy.from_pretrained(path)
+    except (KeyError, ValueError, TypeError, RuntimeError) as exc:
+        raise PolicyLoadError(f"{path}: cannot load the {kind} policy ({type(exc).__name__}: {exc})") from exc
+    raise PolicyLoadError(f"{path / 'config.json'}: unknown policy type {kind!r}")
+
+
+def check_protocol(trials: int, seconds: float, speed: float) -> None:
+    """Trials that never run score DFSR 100% and DC 0: refuse them, naming the flag."""
+    if trials <= 0:
+        raise ValueError(f"--trials must be positive, got {trials}")
+    if not (math.isfinite(seconds) and seconds > 0):
+        raise ValueError(f"--seconds must be finite and > 0, got {seconds}")
+    if not (math.isfinite(speed) and speed != 0):
+        raise ValueError(f"--speed must be finite and non-zero, got {speed}")
 
 
 def evaluate_policy(
@@ -35,11 +78,15 @@ def evaluate_policy(
     speed: float = 1.5,
     progress: bool = True,
 ) -> dict:
+    """The protocol's trials; per-trial values and mean/std of RPM, RA, DFSR, DC and omega_z.
+    Non-finite values stay NaN here; ``metrics.strict_json`` makes them null for a file."""
     import torch
 
+    check_protocol(trials, seconds, speed)
     torch.set_num_threads(1)  # batch-of-trials inference: one thread, the physics has the rest
     policy = load_policy(path)
-    result = run_trials(policy, trial_sim_config(cube_size_mm, trials, seconds, seed, speed), progress=progress)
+    cfg = trial_sim_config(cube_size_mm, trials, seconds, seed, speed)
+    result = run_trials(policy, cfg, progress=progress, name=str(path))
     result.update(
         {
             "policy": str(path),

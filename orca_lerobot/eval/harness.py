@@ -45,16 +45,36 @@ def trial_sim_config(
     )
 
 
-def run_trials(policy: BatchPolicy, cfg: SimConfig, progress: bool = False) -> dict:
-    """Run one trial per env for the task's episode length; per-trial metrics and mean +- std."""
+class NonFiniteActionError(ValueError):
+    """A policy answered with NaN or inf: its trials would score a cube that never moved."""
+
+
+def check_actions(action: np.ndarray, step: int, name: str) -> np.ndarray:
+    """``action`` if every entry is finite; else raise naming the policy, the step and the trials."""
+    action = np.asarray(action)
+    bad = ~np.isfinite(action).reshape(len(action), -1).all(axis=1)
+    if bad.any():
+        trials = np.flatnonzero(bad)
+        raise NonFiniteActionError(
+            f"{name}: non-finite action at step {step} in {len(trials)} of {len(action)} trials "
+            f"(first: trial {int(trials[0])}); the policy is broken (NaN weights or normalization stats?)"
+        )
+    return action
+
+
+def run_trials(policy: BatchPolicy, cfg: SimConfig, progress: bool = False, name: str = "policy") -> dict:
+    """Run one trial per env for the task's episode length; per-trial metrics and mean +- std.
+    ``name`` (the policy's folder) is what a non-finite action's error names."""
     from orca_lerobot.teacher.vecenv import OrcaVecEnv
 
+    if cfg.num_envs <= 0 or not cfg.task.episode_seconds > 0:
+        raise ValueError(f"trials ({cfg.num_envs}) and seconds ({cfg.task.episode_seconds}) must be positive")
     env = OrcaVecEnv(cfg, actor=policy.actor if policy.actor != "pt" else "teacher")
     policy.reset()
     steps = env.sim.max_steps
     groups = env.get_observations()
-    for _ in tqdm(range(steps), desc="evaluate", unit="step", disable=not progress, leave=False):
-        action = policy.act(groups, env._obs)
+    for step in tqdm(range(steps), desc="evaluate", unit="step", disable=not progress, leave=False):
+        action = check_actions(policy.act(groups, env._obs), step, name)
         groups, _, _, _ = env.step(torch.as_tensor(action))
     per_trial = env.sim.metrics.summary()
     out = {"per_trial": {k: v.round(4).tolist() for k, v in per_trial.items()}}
@@ -66,9 +86,9 @@ def run_trials(policy: BatchPolicy, cfg: SimConfig, progress: bool = False) -> d
 
 def mean_pm_std(result: dict, key: str) -> str:
     """``12.00 ± 0.50`` for one metric of a ``run_trials`` result; ``n/a`` when undefined (RA
-    before any quarter turn)."""
+    before any quarter turn, DFSR without a rotation or a drop)."""
     m, s = result[key]["mean"], result[key]["std"]
-    return "n/a" if m != m else f"{m:.2f} ± {s:.2f}"
+    return "n/a" if m is None or m != m else f"{m:.2f} ± {s:.2f}"
 
 
 def format_metrics(result: dict) -> str:

@@ -12,7 +12,10 @@ Definitions (exact, for N envs stepped at the control rate):
 * DC  = drops during the trial.  A drop re-places the cube, and the turn in progress is lost.
 * DFSR = completed rotation attempts / all attempts, where an attempt is one complete rotation
   (2 pi, either direction) and each drop ends one attempt unfinished:
-  DFSR = R / (R + DC) with R = complete rotations; 1 when R + DC = 0.
+  DFSR = R / (R + DC) with R = complete rotations; NaN (n/a) when R + DC = 0: a cube that never
+  moves never drops, and must not score 100%.  Means over trials skip the n/a trials.
+* omega_z = net yaw in the commanded direction / seconds: the cube's mean angular velocity about
+  z in rad/s, positive when it turns the commanded way.
 """
 
 from __future__ import annotations
@@ -56,7 +59,7 @@ class RotationMetrics:
             a[ids] = 0
 
     def summary(self) -> dict[str, np.ndarray]:
-        """Per-env RPM, RA (%), DFSR (%), DC."""
+        """Per-env RPM, RA (%), DFSR (%), DC and omega_z (rad/s, signed by the command)."""
         minutes = self.steps * self.dt / 60.0
         total = self.correct + self.wrong
         rotations = total / 4.0
@@ -64,8 +67,9 @@ class RotationMetrics:
             rpm = np.where(minutes > 0, np.maximum(self.progress, 0.0) / (2 * np.pi) / minutes, 0.0)
             ra = np.where(total > 0, 100.0 * self.correct / total, np.nan)
             attempts = np.floor(rotations) + self.drops
-            dfsr = np.where(attempts > 0, 100.0 * np.floor(rotations) / attempts, 100.0)
-        return {"rpm": rpm, "ra": ra, "dfsr": dfsr, "dc": self.drops.astype(float)}
+            dfsr = np.where(attempts > 0, 100.0 * np.floor(rotations) / attempts, np.nan)
+            omega_z = np.where(minutes > 0, self.progress / (minutes * 60.0), 0.0)
+        return {"rpm": rpm, "ra": ra, "dfsr": dfsr, "dc": self.drops.astype(float), "omega_z": omega_z}
 
 
 def mean_std(values: np.ndarray) -> tuple[float, float]:
@@ -74,3 +78,19 @@ def mean_std(values: np.ndarray) -> tuple[float, float]:
     if len(v) == 0:
         return float("nan"), float("nan")
     return float(v.mean()), float(v.std())
+
+
+def strict_json(value):
+    """``value`` with every non-finite float as None (JSON null): ``json.dumps`` would write bare
+    NaN, which strict JSON readers refuse."""
+    if isinstance(value, dict):
+        return {k: strict_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [strict_json(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return strict_json(value.tolist())
+    if isinstance(value, (float, np.floating)):
+        return float(value) if np.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value

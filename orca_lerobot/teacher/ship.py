@@ -16,6 +16,7 @@ from pathlib import Path
 
 from orca_lerobot.eval.evaluate import evaluate_policy
 from orca_lerobot.eval.harness import format_metrics, mean_pm_std
+from orca_lerobot.eval.metrics import strict_json
 
 TITLES = {"teacher": "Teacher (privileged PPO)", "proprio": "Proprio-PPO", "extero": "Extero-PPO"}
 CONFIGS = {
@@ -63,7 +64,7 @@ def evaluate_cubes(out: Path, trials: int, seconds: float, seed: int) -> dict[in
         )
         for cube in CUBES
     }
-    (out / "eval.json").write_text(json.dumps(results, indent=2) + "\n")
+    (out / "eval.json").write_text(json.dumps(strict_json(results), indent=2, allow_nan=False) + "\n")
     return results
 
 

@@ -1,18 +1,27 @@
 # The teacher of the paper: PPO with the 81-D privileged observation (orca-lerobot train-teacher).
 # Departures from the paper's values and why: orca_lerobot/teacher/config.py.
+#
+# This is the +z specialist of the general task; configs/teacher_neg.yaml is its -z twin. With a
+# random sign, PPO on this budget learned one direction only (-z at 7 RPM, +z 0.1 RPM after 37 min:
+# runs/teacher_random_sign), so the shipped teacher is the pair, picked by the command's sign.
 actor: teacher
-run_dir: runs/teacher
+run_dir: runs/teacher_pos  # fine-tuned from the first +z teacher (a copy of runs/teacher)
 sim:
   num_envs: 256
   cube_size_mm: 55
+  cube_size_range_mm: [45, 65]  # drawn per env at each reset (the paper's cubes and all between)
   nthread: 1
   seed: 0
-  # The commanded speed is sampled per episode (0.5-1.5 rad/s) about +z, the protocol's direction.
-  # With a random sign too, PPO on this budget learned one direction only (-z at 7 RPM, +z 0.1 RPM
-  # after 37 min: runs/teacher_random_sign); with the sign fixed, +z reached 7.5 RPM in 3.5 min.
   task:
+    max_step_rad: 0.3  # the hand's rate limit (OrcaHandConfig.max_step_rad), applied in training too
+    latency_steps: 1  # readings 0-1 control step late, per episode
     command:
       random_sign: false
+      direction: 1
+      speed_range: [0.5, 1.5]
+      resample_prob: 0.3  # a third of the episodes change speed once: follow the command, not a habit
+    push:
+      prob: 0.01  # about one push per 5 s (HORA, LEAP hand sim)
 checkpoint_minutes: 3.0
 eval_interval: 50
 # Curriculum (2-CPU budget): only the direction term is at the paper's weight from the start; the

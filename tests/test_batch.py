@@ -2,6 +2,7 @@
 
 import dataclasses
 
+import mujoco
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
@@ -9,6 +10,8 @@ from gymnasium.utils.env_checker import check_env
 from orca_lerobot import hand
 from orca_lerobot.sim.batch import CubeRotationBatch, SimConfig
 from orca_lerobot.sim.gym_env import OrcaCubeRotationEnv
+from orca_lerobot.sim.model import combined_friction
+from orca_lerobot.sim.randomize import RandomizationConfig
 
 
 def test_batch_of_8_equals_8_single_envs_with_the_same_seeds():
@@ -48,7 +51,22 @@ def test_randomization_stays_inside_its_ranges():
     assert np.allclose(masses, env.model.body_mass[cube] * p["cube_mass_scale"])
     kp = env.batch.expanded("actuator_gainprm")[:, :, 0]
     assert np.allclose(kp, env.model.actuator_gainprm[:, 0] * p["kp_scale"])
-    assert np.allclose(env.batch.expanded("geom_friction")[:, env.model.geom("cube").id, 0], p["cube_friction"])
+    contact_mu = combined_friction(p["cube_friction"], p["hand_friction_scale"])
+    assert np.allclose(env.batch.expanded("geom_friction")[:, env.model.geom("cube").id, 0], contact_mu)
+
+
+def test_a_slippery_cube_makes_a_slippery_contact():
+    """MuJoCo's default combine is the maximum: a 0.3 cube on a 0.8 hand touched at 0.8. The
+    contact must now carry the average of the two materials, below the hand's own friction."""
+    rand = RandomizationConfig(cube_friction=(0.3, 0.3), hand_friction_scale=(0.8, 0.8))
+    env = CubeRotationBatch(SimConfig(num_envs=2, nthread=1, randomization=rand))
+    for _ in range(10):
+        env.step(np.tile(hand.joint_to_action(env.home), (2, 1)))
+    m, d = env.batch.get_model(0), env.batch.get_data(0)
+    mujoco.mj_forward(m, d)
+    cube = m.geom("cube").id
+    mus = [d.contact.friction[i][0] for i in range(d.ncon) if cube in (d.contact.geom1[i], d.contact.geom2[i])]
+    assert mus and np.allclose(mus, 0.55)
 
 
 def test_soak_random_actions_no_warning_no_nan_no_tunnelling():
@@ -83,7 +101,7 @@ def test_gym_env_is_n1_of_the_batch():
         ob, rb, *_ = batch.step(hand.joint_to_action(a[None]))
         assert r == pytest.approx(rb[0])
         np.testing.assert_allclose(o["joint_pos"], ob["joint_pos"][0].astype(np.float32))
-    assert "is_success" in info and set(info["metrics"]) == {"rpm", "ra", "dfsr", "dc"}
+    assert "is_success" in info and set(info["metrics"]) == {"rpm", "ra", "dfsr", "dc", "omega_z"}
     with pytest.raises(RuntimeError, match="reset"):
         OrcaCubeRotationEnv().step(np.zeros(17))
     check_env(OrcaCubeRotationEnv(SimConfig(nthread=1)), skip_render_check=True)

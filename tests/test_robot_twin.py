@@ -58,12 +58,12 @@ def test_twin_has_the_hands_features(twin, tmp_path):
 
 
 def test_twin_steps_once_per_action_with_the_hands_command_path(twin):
-    home = twin.shaper.applied.copy()
+    home = twin.shaper.applied[0].copy()
     target = home.copy()
     target[H.joint_index("index_mcp")] = H.ROM_HIGH[H.joint_index("index_mcp")]
     target[H.WRIST_INDEX] = 0.3
     for step in range(1, 6):
-        before = twin.shaper.applied.copy()
+        before = twin.shaper.applied[0].copy()
         sent = features.action_to_vector(twin.send_action(features.vector_to_action(target)))
         assert twin.batch.episode_step[0] == step
         assert np.all(np.abs(sent - before) <= twin.config.max_step_rad + 1e-12)
@@ -87,12 +87,12 @@ def test_twin_steps_once_per_action_with_the_hands_command_path(twin):
 
 
 def test_twin_and_hand_shape_a_target_sequence_identically(twin):
-    from orca_lerobot.robots.features import CommandShaper
+    from orca_lerobot.command import CommandShaper
     from orca_lerobot.robots.orca_hand import OrcaHandConfig
 
     real = OrcaHandConfig()  # the real hand's defaults
     hand_shaper = CommandShaper(real.ema_alpha, real.max_step_rad, real.hold_wrist_zero)
-    hand_shaper.reset(twin.shaper.applied)
+    hand_shaper.reset(twin.batch.applied[0])
     rng = np.random.default_rng(0)
     for _ in range(10):
         target = H.action_to_joint(rng.uniform(-1, 1, H.NUM_JOINTS))
@@ -247,7 +247,7 @@ def test_lerobot_rollout_runs_pt_on_the_twin_and_the_recording_converts_to_the_s
     out = to_schema(rec, tmp_path / "schema", "local/rollout_twin")
     ds = LeRobotDataset("local/rollout_twin", root=out)
     assert set(S.REAL_FEATURES) <= set(ds.features) and not any(S.is_privileged(k) for k in ds.features)
-    assert ds.meta.robot_type == S.ROBOT_TYPE and len(ds) >= 20
+    assert ds.meta.robot_type == S.ROBOT_TYPE and len(ds) >= 20, len(ds)
     item = ds[len(ds) - 1]
     assert np.isfinite(item["observation.joint_pos"].numpy()).all()
     assert abs(float(item["observation.goal"][2])) > 0  # the commanded speed made it through

@@ -43,8 +43,26 @@ def test_position_kernel_scale():
 def test_direction_is_a_cosine_and_reversal_is_punished():
     assert terms(omega=(0, 0, -1.5))["dir"] == pytest.approx(-60.0)
     assert terms(omega=(1.5, 0, 0))["dir"] == pytest.approx(0.0)
-    # a jitter below the minimum speed earns only a fraction of the direction reward
-    assert terms(omega=(0, 0, 0.01))["dir"] == pytest.approx(60 * 0.01 / CFG.dir_min_speed)
+    # below the commanded speed the term is the projection: a fraction of the reward for a jitter
+    assert terms(omega=(0, 0, 0.01))["dir"] == pytest.approx(60 * 0.01 / 1.5)
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+@pytest.mark.parametrize("command", [0.5, 1.0, 1.5])
+def test_direction_and_magnitude_peak_at_the_command(command, sign):
+    """r_dir + r_mag is largest at omega = omega* for every commanded speed and sign, rises
+    steadily from rest towards it (PPO's gradient to start turning) and punishes the wrong way."""
+    speeds = np.linspace(-3.0, 3.0, 601)
+    total = [
+        (lambda r: r["dir"] + r["mag"])(
+            terms(omega=(0, 0, sign * w), omega_prev=(0, 0, sign * w), cmd=(0, 0, sign * command))
+        )
+        for w in speeds
+    ]
+    assert speeds[int(np.argmax(total))] == pytest.approx(command, abs=0.011)
+    rising = [t for w, t in zip(speeds, total, strict=True) if 0 <= w <= command]
+    assert np.all(np.diff(rising) > 0)
+    assert total[0] < total[300] < max(total)  # the wrong direction scores below standing still
 
 
 def test_magnitude_kernel():
@@ -59,11 +77,6 @@ def test_regularizers_are_penalties_with_the_paper_weights():
     assert r["rate"] == pytest.approx(-0.075 * 17 * 1.0)
 
 
-def test_ema_filter():
-    assert np.allclose(T.ema(np.zeros(3), np.ones(3), 0.8), 0.8)
-    assert np.allclose(T.ema(np.ones(3), np.ones(3), 0.3), 1.0)
-
-
 def test_commands_are_signed_and_bounded():
     rng = np.random.default_rng(0)
     cfg = T.CommandConfig()
@@ -71,6 +84,8 @@ def test_commands_are_signed_and_bounded():
     assert np.abs(s).max() <= 1.5 and np.abs(s).min() >= 0.5
     assert 0.4 < (s > 0).mean() < 0.6
     assert T.sample_command(T.CommandConfig(fixed_speed=1.5), rng) == 1.5
+    neg = [T.sample_command(T.CommandConfig(random_sign=False, direction=-1), rng) for _ in range(50)]
+    assert max(neg) <= -0.5
     c = T.goal_command(np.array([1.5, -1.0]), TARGET)
     assert c.shape == (2, 6) and np.allclose(c[:, :2], 0) and np.allclose(c[:, 2], [1.5, -1.0])
     assert np.allclose(c[:, 3:], TARGET)

@@ -28,7 +28,7 @@ class BatchPolicy(Protocol):
 
 
 def trial_sim_config(
-    cube_size_mm: int,
+    cube_size_mm: float,
     trials: int,
     seconds: float,
     seed: int,
@@ -41,7 +41,14 @@ def trial_sim_config(
         base.task, episode_seconds=seconds, command=dataclasses.replace(CommandConfig(), fixed_speed=speed)
     )
     return dataclasses.replace(
-        base, num_envs=trials, cube_size_mm=cube_size_mm, seed=seed, trial_mode=True, nthread=nthread, task=task
+        base,
+        num_envs=trials,
+        cube_size_mm=cube_size_mm,
+        cube_size_range_mm=None,  # a trial's cube is the one asked for, not the training range
+        seed=seed,
+        trial_mode=True,
+        nthread=nthread,
+        task=task,
     )
 
 

@@ -8,8 +8,8 @@ dataset keys, and only 3-D tuples (cameras) get keys of their own.  So the robot
 ``observation.state`` is which schema key (``observation.joint_pos``, ...).  :func:`to_schema`
 splits a recorded frame or batch into the shared schema; nothing else needs to know the layout.
 
-The command path both robots apply (:class:`CommandShaper`) lives here too, so the twin and the
-real hand shape a target identically: the twin is only a faithful stand-in if it does.
+The command path both robots apply is ``orca_lerobot.command.CommandShaper``, the one the
+simulation steps with.
 """
 
 from __future__ import annotations
@@ -176,48 +176,3 @@ def default_goal(speed: float, cube_size_mm: int = 55) -> tuple[float, ...]:
     top = palm_top(build_model(ModelConfig(cube_size_mm=cube_size_mm)))
     target = T.target_position(T.TaskConfig(), top, cube_size_mm)
     return tuple(float(v) for v in T.goal_command(np.array([speed]), target)[0])
-
-
-class CommandShaper:
-    """Target (radians) -> joint position command, the same for the real hand and the twin.
-
-    clamp to the ROM -> the task's EMA (``a_applied = alpha a + (1 - alpha) a_applied_prev``, as the
-    simulation applies it) -> at most ``max_step_rad`` per tick and joint -> wrist at 0 when held.
-    ``prev_action`` / ``prev_command`` follow the simulation's definitions exactly: after a tick,
-    ``prev_action`` is the (clamped) target of that tick and ``prev_command`` the command sent in it.
-    """
-
-    def __init__(self, ema_alpha: float, max_step_rad: float | None, hold_wrist_zero: bool):
-        if not 0.0 < ema_alpha <= 1.0:
-            raise ValueError(f"ema_alpha must be in (0, 1], got {ema_alpha}")
-        if max_step_rad is not None and max_step_rad <= 0:
-            raise ValueError(f"max_step_rad must be positive or None, got {max_step_rad}")
-        self.ema_alpha = ema_alpha
-        self.max_step_rad = max_step_rad
-        self.hold_wrist_zero = hold_wrist_zero
-        self.reset(np.zeros(hand.NUM_JOINTS))
-
-    def _hold(self, q: np.ndarray) -> np.ndarray:
-        q = hand.clamp_to_rom(np.asarray(q, dtype=float).reshape(hand.NUM_JOINTS))
-        if self.hold_wrist_zero:
-            q[hand.WRIST_INDEX] = 0.0
-        return q
-
-    def reset(self, q: np.ndarray, prev_action: np.ndarray | None = None) -> None:
-        """Start from pose ``q`` (a measured pose, or the simulation's reset pose)."""
-        self.applied = self._hold(q)
-        self.prev_action = self.applied.copy() if prev_action is None else hand.clamp_to_rom(prev_action)
-
-    def __call__(self, target: np.ndarray) -> np.ndarray:
-        target = hand.clamp_to_rom(np.asarray(target, dtype=float).reshape(hand.NUM_JOINTS))
-        step = self.ema_alpha * (target - self.applied)
-        if self.max_step_rad is not None:
-            step = np.clip(step, -self.max_step_rad, self.max_step_rad)
-        command = self._hold(self.applied + step)
-        self.applied, self.prev_action = command, target
-        return command.copy()
-
-    @property
-    def prev_command(self) -> np.ndarray:
-        """The command last sent (the paper's q^cmd_{t-1} for the next observation)."""
-        return self.applied.copy()

@@ -14,6 +14,7 @@ import mujoco.batch
 import numpy as np
 
 from orca_lerobot import hand
+from orca_lerobot.command import CommandShaper
 from orca_lerobot.eval.metrics import RotationMetrics
 from orca_lerobot.sim import task as T
 from orca_lerobot.sim.model import (
@@ -25,8 +26,18 @@ from orca_lerobot.sim.model import (
     joint_qpos_addr,
     palm_top,
 )
+from orca_lerobot.sim.pregrasp import PregraspTable
 from orca_lerobot.sim.randomize import RandomizationConfig, Randomizer
-from orca_lerobot.sim.rotations import angular_velocity, canonical, level_to_nearest_face, quat_to_mat, random_quat
+from orca_lerobot.sim.rotations import (
+    angular_velocity,
+    canonical,
+    face_yaw,
+    level_to_nearest_face,
+    quat_mul,
+    quat_to_mat,
+    random_quat,
+    yaw_quat,
+)
 from orca_lerobot.sim.sensors import JointSensorConfig, JointSensors, MotorEncoderConfig, MotorEncoders
 
 FINGERS = ("thumb", "index", "middle", "ring", "pinky")
@@ -35,7 +46,11 @@ FINGERS = ("thumb", "index", "middle", "ring", "pinky")
 @dataclass(frozen=True)
 class SimConfig:
     num_envs: int = 256
-    cube_size_mm: int | None = 55
+    cube_size_mm: float | None = 55  # the model's cube (mm), None: no cube
+    # Training: each reset draws the cube's edge from this range (mm), through per-env model fields;
+    # None: every env keeps cube_size_mm.
+    cube_size_range_mm: tuple[float, float] | None = None
+    hand_contacts: bool = True  # finger-finger and finger-palm contacts (model.hand_contact_pairs)
     nthread: int = 0  # 0: one thread per available core
     seed: int = 0
     trial_mode: bool = False  # evaluation: a drop re-places the cube and the trial goes on
@@ -57,7 +72,8 @@ class CubeRotationBatch:
     def __init__(self, cfg: SimConfig, seeds: list[int] | None = None):
         self.cfg = cfg
         self.n = n = cfg.num_envs
-        self.model = build_model(ModelConfig(cube_size_mm=cfg.cube_size_mm))
+        mcfg = ModelConfig(cube_size_mm=cfg.cube_size_mm, hand_contacts=cfg.hand_contacts)
+        self.model = build_model(mcfg)
         self.has_cube = cfg.cube_size_mm is not None
         self.batch = mujoco.batch.Batch(self.model, n, cfg.nthread or default_threads())
         self.qpos, self.qvel, self.ctrl = (self.batch.bind(k) for k in ("qpos", "qvel", "ctrl"))
@@ -74,17 +90,28 @@ class CubeRotationBatch:
         if len(self.seeds) != n:
             raise ValueError(f"got {len(self.seeds)} seeds for {n} envs")
         self.rngs = [np.random.default_rng(s) for s in self.seeds]
-        self.randomizer = Randomizer(cfg.randomization, self.model, self.batch)
+        self.randomizer = Randomizer(
+            cfg.randomization,
+            self.model,
+            self.batch,
+            cfg.cube_size_range_mm if self.has_cube else None,
+            mcfg.hand_friction,
+        )
         self.joint_sensors = JointSensors(cfg.joint_sensor, n, CONTROL_DT)
         self.motor_encoders = MotorEncoders(cfg.motor_encoder, n, CONTROL_DT)
         self.palm_top = palm_top(self.model)
-        self.target = T.target_position(cfg.task, self.palm_top, cfg.cube_size_mm)
+        self.pregrasp = PregraspTable(self.model, cfg.task, self.palm_top) if self.has_cube else None
+        self.target = np.tile(T.target_position(cfg.task, self.palm_top, cfg.cube_size_mm), (n, 1))  # p*, per env
         self.home = cfg.task.home_pose()
         self.max_steps = cfg.task.max_episode_steps
         # per-env task state
-        self.applied = np.tile(self.home, (n, 1))  # the last joint position command, after the EMA (rad)
+        t = cfg.task
+        self.shaper = CommandShaper(t.ema_alpha, t.max_step_rad, t.lock_wrist)  # the hand's command path
+        self.shaper.reset(np.tile(self.home, (n, 1)))
         self.prev_action = np.tile(hand.joint_to_action(self.home), (n, 1))
         self.speed = np.zeros(n)
+        self.resample_step = np.full(n, -1)  # the step at which an episode re-samples its command
+        self.latency = np.zeros(n, dtype=int)  # control steps the readings arrive late, per episode
         self.omega = np.zeros((n, 3))
         self.cube_quat_prev = np.tile([1.0, 0, 0, 0], (n, 1))
         self.episode_step = np.zeros(n, dtype=int)
@@ -94,7 +121,18 @@ class CubeRotationBatch:
         self.ramped_terms: tuple[str, ...] = ()  # which terms ramp_scale applies to
         z = np.zeros((n, hand.NUM_JOINTS))
         self.sensor = {"joint_pos": z.copy(), "joint_vel": z.copy(), "motor_pos": z.copy(), "motor_vel": z.copy()}
+        self.sensor_prev = {k: v.copy() for k, v in self.sensor.items()}
         self.reset_all()
+
+    @property
+    def applied(self) -> np.ndarray:
+        """(N, 17) the joint position command last sent (rad)."""
+        return self.shaper.applied
+
+    @property
+    def cube_size_mm(self) -> np.ndarray:
+        """(N,) each env's cube edge (mm)."""
+        return self.randomizer.cube_size_mm
 
     # ---------------------------------------------------------------- reset
     def reset_all(self) -> None:
@@ -104,18 +142,26 @@ class CubeRotationBatch:
         ids = np.asarray(ids, dtype=int)
         if len(ids) == 0:
             return
+        task = self.cfg.task
         self.batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE.value)
         self.randomizer.apply(ids, self.rngs)
-        q0 = np.stack([self.home + self.rngs[i].normal(0.0, 0.02, hand.NUM_JOINTS) for i in ids])
+        home = np.tile(self.home, (len(ids), 1))
+        if self.has_cube:
+            size = self.cube_size_mm[ids]
+            home = self.pregrasp.pose(size)
+            self.target[ids] = T.target_position(task, self.palm_top, size)
+            self.target[ids, :2] += self.pregrasp.xy_offset(size)
+        q0 = np.stack([home[k] + self.rngs[i].normal(0.0, 0.02, hand.NUM_JOINTS) for k, i in enumerate(ids)])
         q0 = hand.clamp_to_rom(q0)
-        if self.cfg.task.lock_wrist:
+        if task.lock_wrist:
             q0[:, hand.WRIST_INDEX] = 0.0
         self.qpos[np.ix_(ids, self.jq)] = q0
         self.qvel[ids] = 0.0
         self.ctrl[ids] = q0
-        self.applied[ids] = q0
+        self.shaper.reset(q0, ids=ids)
         self.prev_action[ids] = hand.joint_to_action(q0)
-        self.speed[ids] = [T.sample_command(self.cfg.task.command, self.rngs[i]) for i in ids]
+        self.speed[ids] = [T.sample_command(task.command, self.rngs[i]) for i in ids]
+        self._draw_episode_extras(ids)
         self.metrics.reset(ids)
         self.metrics.direction[ids] = np.sign(self.speed[ids]) + (self.speed[ids] == 0)
         if self.has_cube:
@@ -132,15 +178,32 @@ class CubeRotationBatch:
         s["joint_pos"][ids] = np.where(hand.SENSED_MASK, self.joint_sensors.prev[ids], s["motor_pos"][ids])
         s["joint_vel"][ids] = 0.0
         s["motor_vel"][ids] = 0.0
+        for k in s:
+            self.sensor_prev[k][ids] = s[k][ids]
+
+    def _draw_episode_extras(self, ids: np.ndarray) -> None:
+        """Per-episode draws beyond DR: the reading latency and when (if) the command re-samples.
+        Each from the env's own generator only when its feature is on, so that turning a feature
+        off leaves every other draw as it was."""
+        task, steps = self.cfg.task, self.max_steps
+        for i in ids:
+            r = self.rngs[i]
+            self.latency[i] = r.integers(0, task.latency_steps + 1) if task.latency_steps > 0 else 0
+            p = task.command.resample_prob
+            self.resample_step[i] = r.integers(steps // 4, 3 * steps // 4) if p > 0 and r.random() < p else -1
 
     def _place_cube(self, ids: np.ndarray) -> None:
-        """Uniform SO(3) orientation levelled onto its nearest face, just above the palm."""
+        """A uniformly random face up, the sides within ``reset_yaw_deg`` of square, on the palm."""
+        task = self.cfg.task
         quats = level_to_nearest_face(np.stack([random_quat(self.rngs[i]) for i in ids]))
-        half = self.cfg.cube_size_mm / 2000.0
-        corners = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T * half
-        low = (quat_to_mat(quats) @ corners.T)[:, 2, :].min(-1)  # lowest corner, relative to the centre
-        pos = np.tile(self.target, (len(ids), 1))
-        pos[:, :2] += np.stack([self.rngs[i].uniform(-0.005, 0.005, 2) for i in ids])
+        yaw = np.deg2rad(np.array([self.rngs[i].uniform(-task.reset_yaw_deg, task.reset_yaw_deg) for i in ids]))
+        quats = canonical(quat_mul(yaw_quat(yaw - face_yaw(quats)), quats))
+        half = self.cube_size_mm[ids] / 2000.0
+        corners = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
+        low = half * (quat_to_mat(quats) @ corners.T)[:, 2, :].min(-1)  # lowest corner, relative to the centre
+        pos = self.target[ids].copy()
+        jitter = task.reset_xy_jitter
+        pos[:, :2] += np.stack([self.rngs[i].uniform(-jitter, jitter, 2) for i in ids])
         pos[:, 2] = self.palm_top + 0.002 - low
         self.qpos[ids, self.cube_q.start : self.cube_q.start + 3] = pos
         self.qpos[ids, self.cube_q.start + 3 : self.cube_q.stop] = quats
@@ -151,12 +214,11 @@ class CubeRotationBatch:
     def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, dict]:
         """Apply normalized actions (N, 17); returns obs, reward, terminated, truncated, info."""
         a = np.clip(np.nan_to_num(np.asarray(action, dtype=float)), -1.0, 1.0)
-        self.applied[:] = T.ema(self.applied, hand.action_to_joint(a), self.cfg.task.ema_alpha)
-        if self.cfg.task.lock_wrist:
-            self.applied[:, hand.WRIST_INDEX] = 0.0
-        self.ctrl[:] = self.applied
+        self.ctrl[:] = self.shaper(hand.action_to_joint(a))
+        self._push()
         self.batch.step(nstep=DECIMATION)
         self.episode_step += 1
+        self._resample_commands()
 
         q, qd = self.qpos[:, self.jq], self.qvel[:, self.jd]
         omega_prev = self.omega.copy()
@@ -167,7 +229,7 @@ class CubeRotationBatch:
             self.cube_quat_prev = cube_quat.copy()
             drop = T.dropped(self.cfg.task, cube_pos, self.target, self.palm_top)
         else:
-            cube_pos = np.tile(self.target, (self.n, 1))
+            cube_pos = self.target.copy()
             drop = np.zeros(self.n, dtype=bool)
         omega_cmd = T.goal_command(self.speed, self.target)[:, :3]
         terms = T.reward_terms(
@@ -206,6 +268,25 @@ class CubeRotationBatch:
                 self.reset(done)
         return self.observations(), reward, terminated, timeout & ~terminated, info
 
+    def _push(self) -> None:
+        """Random pushes: a velocity increment on the cube of some envs (TaskConfig.push)."""
+        push = self.cfg.task.push
+        if push.prob <= 0 or not self.has_cube:
+            return
+        hit = [i for i in range(self.n) if self.rngs[i].random() < push.prob]
+        for i in hit:
+            r = self.rngs[i]
+            dv = np.concatenate([r.uniform(-push.linear, push.linear, 3), r.uniform(-push.angular, push.angular, 3)])
+            self.qvel[i, self.cube_d] += dv
+
+    def _resample_commands(self) -> None:
+        due = np.flatnonzero(self.episode_step == self.resample_step)
+        if len(due) == 0:
+            return
+        self.speed[due] = [T.sample_command(self.cfg.task.command, self.rngs[i]) for i in due]
+        self.metrics.reset(due)  # an episode's metrics are about the command now in force
+        self.metrics.direction[due] = np.sign(self.speed[due]) + (self.speed[due] == 0)
+
     def _replace_cube(self, ids: np.ndarray) -> None:
         self._place_cube(ids)
         self.omega[ids] = 0.0
@@ -218,7 +299,10 @@ class CubeRotationBatch:
         # the wrist has no joint sensor: its slot carries the motor estimate, as on the real hand
         joint_pos[:, hand.WRIST_INDEX] = motor_pos[:, hand.WRIST_INDEX]
         joint_vel[:, hand.WRIST_INDEX] = motor_vel[:, hand.WRIST_INDEX]
-        self.sensor = {"joint_pos": joint_pos, "joint_vel": joint_vel, "motor_pos": motor_pos, "motor_vel": motor_vel}
+        fresh = {"joint_pos": joint_pos, "joint_vel": joint_vel, "motor_pos": motor_pos, "motor_vel": motor_vel}
+        late = (self.latency > 0)[:, None]  # latency_steps is 0 or 1 step here: the previous reading
+        self.sensor = {k: np.where(late, self.sensor_prev[k], v) for k, v in fresh.items()}
+        self.sensor_prev = fresh
 
     # ---------------------------------------------------------------- observations
     def observations(self) -> dict[str, np.ndarray]:
@@ -229,7 +313,7 @@ class CubeRotationBatch:
             cube_quat = canonical(self.qpos[:, self.cube_q.start + 3 : self.cube_q.stop])
             cube_linvel = self.qvel[:, self.cube_d.start : self.cube_d.start + 3]
         else:
-            cube_pos, cube_quat = np.tile(self.target, (self.n, 1)), np.tile([1.0, 0, 0, 0], (self.n, 1))
+            cube_pos, cube_quat = self.target.copy(), np.tile([1.0, 0, 0, 0], (self.n, 1))
             cube_linvel = np.zeros((self.n, 3))
         goal = T.goal_command(self.speed, self.target)
         obs = {

@@ -19,17 +19,27 @@ from orca_lerobot.sim.orca_v1_geometry import BODIES, CONTACT_EXCLUDES, FINGERTI
 PHYSICS_DT = 1.0 / 120.0
 DECIMATION = 6
 CONTROL_DT = PHYSICS_DT * DECIMATION
-CUBE_SIZES_MM = (45, 55, 65)
+CUBE_SIZES_MM = (45, 55, 65)  # the paper's cubes
+CUBE_SIZE_RANGE_MM = (40.0, 70.0)  # any size in between can be built or drawn per env
 CUBE_DENSITY = 500.0  # kg/m^3: a 3D-printed (PLA, sparse infill) or wooden cube; 55 mm -> 83 g
 
 # Hand frame -> world: palm normal (+y of the hand) up, fingers (+z of the hand) along +x.
 MOUNT_ROT = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 MOUNT_POS = np.array([-0.19, -0.08, 0.0])  # puts the palm centre near the world origin
 
-# Contact groups: hand geoms touch only the cube (finger-finger contacts are excluded for speed;
-# palm-up rotation keeps fingers apart around the cube).
+# Contact groups: every hand geom touches the cube through these bits; hand-hand contacts are the
+# explicit pairs of ``hand_contact_pairs`` (the ones the real hand can make), not every pair.
 HAND_CONTYPE, HAND_CONAFFINITY = 1, 2
 CUBE_CONTYPE, CUBE_CONAFFINITY = 2, 1
+# Friction combine. MuJoCo takes the element-wise maximum of two geoms' friction unless their
+# priorities differ; Isaac Lab (PhysX), where the paper randomized "object friction 0.3-1.0",
+# averages the two materials. The cube has the higher priority, so a hand-cube contact takes the
+# cube geom's friction, and that value is written as the average of the two materials
+# (``combined_friction``; per env by the randomizer).
+CUBE_PRIORITY = 1
+FINGER_LINKS = ("pp", "ip")  # the proximal and distal links that can meet another finger
+THUMB_LINKS = ("pp", "ip", "dp")
+NEIGHBOURS = (("index", "middle"), ("middle", "ring"), ("ring", "pinky"))
 
 
 @dataclass(frozen=True)
@@ -49,10 +59,35 @@ class ActuatorConfig:
 
 @dataclass(frozen=True)
 class ModelConfig:
-    cube_size_mm: int | None = 55  # 45, 55, 65 or None (no cube)
+    cube_size_mm: float | None = 55  # within CUBE_SIZE_RANGE_MM, or None (no cube)
     actuator: ActuatorConfig = ActuatorConfig()
     hand_friction: float = 1.0
-    cube_friction: float = 0.7
+    cube_friction: float = 0.7  # the cube's material; the contact gets combined_friction
+    # Finger-finger and finger-palm contacts (hand_contact_pairs). Off only reproduces the model of
+    # the first teacher, whose gait needed fingers to pass through each other.
+    hand_contacts: bool = True
+
+
+def combined_friction(cube: float | np.ndarray, hand_: float | np.ndarray) -> float | np.ndarray:
+    """The hand-cube contact's sliding friction: the average of the materials, as PhysX."""
+    return 0.5 * (np.asarray(cube) + np.asarray(hand_))
+
+
+def hand_contact_pairs() -> list[tuple[str, str]]:
+    """Body pairs of the hand that can touch: the thumb against every finger, neighbouring fingers,
+    and each fingertip link against the palm (the proximal links overlap the palm at the zero pose
+    by construction of the fitted shapes, so they are left out; adjacent links stay excluded)."""
+    pairs = [
+        (f"right_thumb_{a}", f"right_{f}_{b}")
+        for a in THUMB_LINKS
+        for f in ("index", "middle", "ring", "pinky")
+        for b in FINGER_LINKS
+    ]
+    pairs += [
+        (f"right_{f1}_{a}", f"right_{f2}_{b}") for f1, f2 in NEIGHBOURS for a in FINGER_LINKS for b in FINGER_LINKS
+    ]
+    pairs += [("right_palm", f"right_{f}_{'dp' if f == 'thumb' else 'ip'}") for f in hand.FINGERS]
+    return pairs
 
 
 def mat_to_quat(mat: np.ndarray) -> np.ndarray:
@@ -61,13 +96,12 @@ def mat_to_quat(mat: np.ndarray) -> np.ndarray:
     return q
 
 
-def cube_mass(size_mm: int) -> float:
+def cube_mass(size_mm: float) -> float:
     return CUBE_DENSITY * (size_mm / 1000.0) ** 3
 
 
 def build_spec(cfg: ModelConfig = ModelConfig()) -> mujoco.MjSpec:
-    if cfg.cube_size_mm is not None and cfg.cube_size_mm not in CUBE_SIZES_MM:
-        raise ValueError(f"cube_size_mm must be one of {CUBE_SIZES_MM} or None, got {cfg.cube_size_mm}")
+    check_cube_size(cfg.cube_size_mm)
     spec = mujoco.MjSpec()
     spec.modelname = "orca_v1_right_palm_up"
     spec.option.timestep = PHYSICS_DT
@@ -134,6 +168,13 @@ def build_spec(cfg: ModelConfig = ModelConfig()) -> mujoco.MjSpec:
     spec.worldbody.add_light(pos=[0, 0, 0.6], dir=[0, 0, -1])
     for b1, b2 in CONTACT_EXCLUDES:
         spec.add_exclude(bodyname1=b1, bodyname2=b2)
+    if cfg.hand_contacts:
+        geoms = {b["name"]: [f"{b['name']}_col{k}" for k in range(len(b["geoms"]))] for b in BODIES}
+        for b1, b2 in hand_contact_pairs():
+            for g1 in geoms[b1]:
+                for g2 in geoms[b2]:
+                    # frictionless (condim 1): these contacts keep fingers apart; they carry no load
+                    spec.add_pair(geomname1=g1, geomname2=g2, condim=1)
     for j in hand.JOINTS:
         a = spec.add_actuator(name=j.name, target=j.name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         wrist = j.name == "wrist"
@@ -153,12 +194,19 @@ def build_spec(cfg: ModelConfig = ModelConfig()) -> mujoco.MjSpec:
             mass=cube_mass(cfg.cube_size_mm),
             contype=CUBE_CONTYPE,
             conaffinity=CUBE_CONAFFINITY,
-            friction=[cfg.cube_friction, 0.005, 0.0001],
+            friction=[float(combined_friction(cfg.cube_friction, cfg.hand_friction)), 0.005, 0.0001],
+            priority=CUBE_PRIORITY,
             rgba=[0.9, 0.5, 0.1, 1],
             condim=3,
         )
         cube.add_site(name="cube_center", size=[0.002, 0, 0])
     return spec
+
+
+def check_cube_size(size_mm: float | None) -> None:
+    lo, hi = CUBE_SIZE_RANGE_MM
+    if size_mm is not None and not lo <= size_mm <= hi:
+        raise ValueError(f"cube size must be {lo:g}-{hi:g} mm or None (no cube), got {size_mm}")
 
 
 def build_model(cfg: ModelConfig = ModelConfig()) -> mujoco.MjModel:

@@ -1,6 +1,8 @@
-"""Domain randomization per the paper, per environment at reset, without recompiling.
+"""Domain randomization per the paper, and the per-env cube size, at reset, without recompiling.
 
 Values are written into the batch's per-simulation model fields (``mujoco.batch.Batch.expand``).
+A cube size is ``geom_size``, ``geom_rbound`` and ``geom_aabb`` written together, with the mass
+from the density and the inertia of a solid cube (FACTS.md: what ``expand`` accepts).
 """
 
 from __future__ import annotations
@@ -10,6 +12,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from orca_lerobot.sim.model import CUBE_DENSITY, check_cube_size, combined_friction
+
 
 @dataclass(frozen=True)
 class RandomizationConfig:
@@ -18,7 +22,8 @@ class RandomizationConfig:
     link_mass_scale: tuple[float, float] = (0.95, 1.05)  # paper: link masses 0.95-1.05x
     kp_scale: tuple[float, float] = (0.75, 1.5)  # paper: joint stiffness, log-uniform (range ours)
     damping_scale: tuple[float, float] = (0.5, 2.0)  # paper: joint damping, log-uniform (range ours)
-    cube_friction: tuple[float, float] = (0.3, 1.0)  # paper: object friction 0.3-1.0
+    cube_friction: tuple[float, float] = (0.3, 1.0)  # paper: object friction 0.3-1.0 (the material;
+    # the contact gets the average with the hand's, model.combined_friction)
     cube_mass_scale: tuple[float, float] = (0.5, 1.5)  # paper: object mass 0.5-1.5x
 
 
@@ -30,9 +35,22 @@ def _log_uniform(rng: np.random.Generator, lo_hi: tuple[float, float], n: int) -
 class Randomizer:
     """Holds the model's nominal values and writes randomized copies for the reset envs."""
 
-    def __init__(self, cfg: RandomizationConfig, model: mujoco.MjModel, batch: mujoco.batch.Batch):
+    def __init__(
+        self,
+        cfg: RandomizationConfig,
+        model: mujoco.MjModel,
+        batch: mujoco.batch.Batch,
+        cube_size_range_mm: tuple[float, float] | None = None,
+        hand_friction: float = 1.0,
+    ):
+        """``cube_size_range_mm``: each reset draws the cube's edge uniformly from it (None: the
+        model's cube); ``hand_friction``: the hand material's nominal friction (ModelConfig)."""
         self.cfg = cfg
         self.model = model
+        self.size_range = cube_size_range_mm
+        for v in cube_size_range_mm or ():
+            check_cube_size(v)
+        self.hand_friction = hand_friction
         cube = model.body("cube").id if _has(model, "cube") else -1
         self.cube_body = cube
         self.cube_geom = model.geom("cube").id if cube >= 0 else -1
@@ -50,9 +68,13 @@ class Randomizer:
                 "actuator_biasprm",
             )
         }
-        self.fields = {name: batch.expand(name) for name in self.nominal} if cfg.enabled else {}
+        sized = cube_size_range_mm is not None and cube >= 0
+        names = list(self.nominal) if cfg.enabled or sized else []
+        names += ["geom_size", "geom_rbound", "geom_aabb"] if sized else []
+        self.fields = {name: batch.expand(name) for name in names}
         self.batch = batch
         n = batch.nsim
+        nominal_mm = 2000.0 * model.geom_size[self.cube_geom, 0] if cube >= 0 else np.nan
         self.params = {
             "hand_friction_scale": np.ones(n),
             "link_mass_scale": np.ones((n, len(self.hand_bodies))),
@@ -60,12 +82,26 @@ class Randomizer:
             "damping_scale": np.ones((n, len(self.hand_dofs))),
             "cube_friction": np.full(n, model.geom_friction[self.cube_geom, 0] if cube >= 0 else np.nan),
             "cube_mass_scale": np.ones(n),
+            "cube_size_mm": np.full(n, nominal_mm),
         }
 
+    @property
+    def cube_size_mm(self) -> np.ndarray:
+        """(N,) each env's current cube edge (mm)."""
+        return self.params["cube_size_mm"]
+
     def apply(self, ids: np.ndarray, rngs: list[np.random.Generator]) -> None:
-        if not self.cfg.enabled or len(ids) == 0:
+        if not self.fields or len(ids) == 0:
             return
         c, f, nom, p = self.cfg, self.fields, self.nominal, self.params
+        if self.size_range is not None and self.cube_body >= 0:
+            for i in ids:  # drawn first and from its own call, so a draw does not depend on DR
+                p["cube_size_mm"][i] = rngs[i].uniform(*self.size_range)
+            self._write_cube_size(ids)
+        if not c.enabled:
+            self._write_mass(ids)
+            self.batch.set_const(ids)
+            return
         for i in ids:
             r = rngs[i]
             p["hand_friction_scale"][i] = r.uniform(*c.hand_friction_scale)
@@ -77,13 +113,10 @@ class Randomizer:
                 p["cube_mass_scale"][i] = r.uniform(*c.cube_mass_scale)
         f["geom_friction"][ids] = nom["geom_friction"]
         f["geom_friction"][np.ix_(ids, self.hand_geoms, [0])] *= p["hand_friction_scale"][ids, None, None]
-        mass_scale = np.ones((len(ids), self.model.nbody))
-        mass_scale[:, self.hand_bodies] = p["link_mass_scale"][ids]
         if self.cube_body >= 0:
-            f["geom_friction"][ids, self.cube_geom, 0] = p["cube_friction"][ids]
-            mass_scale[:, self.cube_body] = p["cube_mass_scale"][ids]
-        f["body_mass"][ids] = nom["body_mass"] * mass_scale
-        f["body_inertia"][ids] = nom["body_inertia"] * mass_scale[..., None]
+            hand_mu = self.hand_friction * p["hand_friction_scale"][ids]
+            f["geom_friction"][ids, self.cube_geom, 0] = combined_friction(p["cube_friction"][ids], hand_mu)
+        self._write_mass(ids)
         kp = nom["actuator_gainprm"][:, 0] * p["kp_scale"][ids]
         f["actuator_gainprm"][ids] = nom["actuator_gainprm"]
         f["actuator_gainprm"][ids, :, 0] = kp
@@ -92,6 +125,28 @@ class Randomizer:
         f["dof_damping"][ids] = nom["dof_damping"]
         f["dof_damping"][np.ix_(ids, self.hand_dofs)] *= p["damping_scale"][ids]
         self.batch.set_const(ids)
+
+    def _write_mass(self, ids: np.ndarray) -> None:
+        """Link and cube masses (and inertias) from the scales and the drawn cube size."""
+        f, nom, p = self.fields, self.nominal, self.params
+        mass_scale = np.ones((len(ids), self.model.nbody))
+        mass_scale[:, self.hand_bodies] = p["link_mass_scale"][ids]
+        mass = nom["body_mass"] * mass_scale
+        inertia = nom["body_inertia"] * mass_scale[..., None]
+        if self.cube_body >= 0:
+            edge = p["cube_size_mm"][ids] / 1000.0
+            m = CUBE_DENSITY * edge**3 * p["cube_mass_scale"][ids]
+            mass[:, self.cube_body] = m
+            inertia[:, self.cube_body] = (m * edge**2 / 6.0)[:, None]  # a solid cube
+        f["body_mass"][ids] = mass
+        f["body_inertia"][ids] = inertia
+
+    def _write_cube_size(self, ids: np.ndarray) -> None:
+        half = self.params["cube_size_mm"][ids] / 2000.0
+        g, f = self.cube_geom, self.fields
+        f["geom_size"][ids, g] = half[:, None]
+        f["geom_rbound"][ids, g] = np.sqrt(3.0) * half
+        f["geom_aabb"][ids, g, 3:] = half[:, None]
 
     def describe(self, i: int) -> dict[str, float | list[float]]:
         """One env's draw, for the dataset's per-episode metadata."""

@@ -93,3 +93,19 @@ def level_to_nearest_face(q: np.ndarray) -> np.ndarray:
     axis = np.where(s > 1e-12, axis / np.maximum(s, 1e-12), np.array([1.0, 0.0, 0.0]))
     fix = np.concatenate([np.cos(angle / 2), axis * np.sin(angle / 2)], axis=-1)
     return canonical(quat_mul(fix, q))
+
+
+def face_yaw(q: np.ndarray) -> np.ndarray:
+    """Yaw of a levelled cube modulo its 90-degree symmetry, in [-pi/4, pi/4): 0 when its side
+    faces are square to the world axes."""
+    r = quat_to_mat(q)
+    k = np.argmin(np.abs(r[..., 2, :]), axis=-1)  # a horizontal local axis
+    a = np.take_along_axis(r, k[..., None, None].repeat(3, -2), -1)[..., 0]
+    yaw = np.arctan2(a[..., 1], a[..., 0])
+    return (yaw + np.pi / 4) % (np.pi / 2) - np.pi / 4
+
+
+def yaw_quat(yaw: np.ndarray) -> np.ndarray:
+    """Rotations about world z by ``yaw`` (N,) as (N, 4) quaternions."""
+    yaw = np.asarray(yaw, dtype=float)
+    return np.stack([np.cos(yaw / 2), np.zeros_like(yaw), np.zeros_like(yaw), np.sin(yaw / 2)], axis=-1)

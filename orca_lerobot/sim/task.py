@@ -26,10 +26,13 @@ class RewardConfig:
     w_mag: float = 30.0
     sigma_mag: float = 0.5  # rad/s (not given by the paper)
     w_dir: float = 60.0
-    # cos(omega, omega*) is undefined at omega = 0 and a coin flip near it: below this speed the
-    # term is the projection omega . omega*/|omega*| / dir_min_speed, which meets the cosine here and
-    # gives PPO a gradient towards turning at all (the paper's cosine above it).
-    dir_min_speed: float = 1.0  # rad/s
+    # cos(omega, omega*) is undefined at omega = 0 and a coin flip near it, so below the commanded
+    # speed the term is the projection omega . omega* / |omega*|^2 (0 at rest, 1 at the command: a
+    # gradient towards turning at all) and above it the paper's cosine. r_dir is then flat from the
+    # command up while r_mag falls, so r_dir + r_mag peaks at omega = omega* for every commanded
+    # speed and sign. (The first teacher's fixed 1 rad/s knee put the 0.5 rad/s optimum at 1 rad/s.)
+    # dir_min_speed only keeps the knee above 0 for a zero command.
+    dir_min_speed: float = 0.05  # rad/s
     w_smooth: float = -1.0  # angular acceleration, (rad/s per control step)^2
     w_vel: float = -1e-5
     w_act: float = -2e-4
@@ -47,7 +50,25 @@ REWARD_TERMS = ("pos", "mag", "dir", "smooth", "vel", "act", "rate", "drop")
 class CommandConfig:
     speed_range: tuple[float, float] = (0.5, 1.5)  # |omega*| sampled per episode, rad/s
     random_sign: bool = True
+    direction: int = 1  # the sign when random_sign is off (+1: about +z, -1: about -z)
     fixed_speed: float | None = None  # evaluation: a fixed signed speed about +z
+    # Probability that an episode re-samples its command once, at a uniform time in its middle
+    # half, so a policy learns to follow the command rather than a habit (0: never).
+    resample_prob: float = 0.0
+
+    def __post_init__(self):
+        if self.direction not in (-1, 1):
+            raise ValueError(f"command.direction must be +1 or -1, got {self.direction}")
+
+
+@dataclass(frozen=True)
+class PushConfig:
+    """Random pushes on the cube, as HORA and the LEAP hand sim: now and then the cube's velocity
+    gets a random increment (Isaac Lab's push-by-setting-velocity)."""
+
+    prob: float = 0.0  # per control step and env (0.01: about one push per 5 s)
+    linear: float = 0.05  # m/s, largest linear-velocity increment per axis
+    angular: float = 0.5  # rad/s, largest angular-velocity increment per axis
 
 
 @dataclass(frozen=True)
@@ -55,18 +76,35 @@ class TaskConfig:
     episode_seconds: float = 32.0
     ema_alpha: float = 0.8  # a_applied = alpha * a + (1 - alpha) * a_applied_prev (value ours)
     lock_wrist: bool = True  # the paper holds the wrist at zero on the real hand
+    # Largest joint command change per control tick (rad), as the hand's CommandShaper applies it
+    # (OrcaHandConfig.max_step_rad, 0.3). None: no limit, the first teacher's training task.
+    max_step_rad: float | None = None
+    # The sensors' readings reach the policy 0..latency_steps control steps late, drawn per
+    # episode (the hand's USB serial and bus reads; 0: none).
+    latency_steps: int = 0
+    # The cube starts on a random face with its sides within this yaw of square to the fingers, as
+    # a person sets it in the hand (a random yaw put its corners up to 11 mm inside the fingers),
+    # and within reset_xy_jitter (m) of p*.
+    reset_yaw_deg: float = 10.0
+    reset_xy_jitter: float = 0.002
+    # Larger cubes start from a pre-grasp this much more open (flexion joints scaled towards 0)
+    # until every finger clears the cube by open_clearance (m): home_pose_for.
+    open_flexion_scale: float = 0.3
+    open_clearance: float = 0.005  # > the placement jitter (2 mm per axis) and the pose noise
     target_xy: tuple[float, float] = (-0.01, 0.015)  # free palm centre, clear of the thumb base (m)
     drop_below: float = 0.0  # cube centre below the palm surface + this (m) is a drop
     drop_radius: float = 0.08  # cube centre farther than this from the target in xy (m) is a drop
     # A pre-grasp: every fingertip about 4 mm from the resting 55 mm cube's sides (found by a
-    # search over the ROM with MuJoCo's geom distance), so that exploration touches the cube.
+    # search over the ROM with MuJoCo's geom distance), so that exploration touches the cube. The
+    # thumb was moved (abduction 14 -> 0 deg) so that it no longer sits 8 mm inside the index
+    # finger once hand-hand contacts exist. Larger cubes start from a more open pose (home_pose_for).
     home_pose_deg: dict[str, float] = field(
         default_factory=lambda: {
             "wrist": 0,
-            "thumb_abd": 14,
-            "thumb_mcp": -15,
-            "thumb_pip": 57,
-            "thumb_dip": 86,
+            "thumb_abd": 0,
+            "thumb_mcp": -16,
+            "thumb_pip": 55,
+            "thumb_dip": 83,
             "index_abd": 10,
             "middle_abd": 10,
             "ring_abd": 5,
@@ -83,6 +121,11 @@ class TaskConfig:
     )
     reward: RewardConfig = RewardConfig()
     command: CommandConfig = CommandConfig()
+    push: PushConfig = PushConfig()
+
+    def __post_init__(self):
+        if self.latency_steps not in (0, 1):
+            raise ValueError(f"task.latency_steps must be 0 or 1 (control steps), got {self.latency_steps}")
 
     @property
     def max_episode_steps(self) -> int:
@@ -91,26 +134,28 @@ class TaskConfig:
     def home_pose(self) -> np.ndarray:
         return hand.clamp_to_rom(np.deg2rad([self.home_pose_deg[n] for n in hand.JOINT_NAMES]))
 
+    def open_pose(self) -> np.ndarray:
+        """The pre-grasp with every flexion joint scaled towards 0 (abduction kept)."""
+        flex = np.isin([j.group for j in hand.JOINTS], ("mcp", "pip", "dip"))
+        home = self.home_pose()
+        return np.where(flex, home * self.open_flexion_scale, home)
+
 
 def sample_command(cfg: CommandConfig, rng: np.random.Generator) -> float:
     """Signed commanded speed about +z for one episode."""
     if cfg.fixed_speed is not None:
         return float(cfg.fixed_speed)
     m = rng.uniform(*cfg.speed_range)
-    return float(m * (rng.choice([-1.0, 1.0]) if cfg.random_sign else 1.0))
+    return float(m * (rng.choice([-1.0, 1.0]) if cfg.random_sign else cfg.direction))
 
 
 def goal_command(speed: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """(N,) signed speeds and a (3,) target to the (N, 6) goal command [omega*, p*]."""
+    """(N,) signed speeds and a (3,) or (N, 3) target to the (N, 6) goal command [omega*, p*]."""
     n = len(speed)
     c = np.zeros((n, 6))
     c[:, 2] = speed
     c[:, 3:] = target
     return c
-
-
-def ema(action_applied_prev: np.ndarray, action: np.ndarray, alpha: float) -> np.ndarray:
-    return alpha * action + (1.0 - alpha) * action_applied_prev
 
 
 def reward_terms(
@@ -130,7 +175,8 @@ def reward_terms(
     dist = np.linalg.norm(cube_pos - target, axis=-1)
     speed = np.linalg.norm(omega, axis=-1)
     speed_cmd = np.linalg.norm(omega_cmd, axis=-1)
-    cos = np.sum(omega * omega_cmd, axis=-1) / (np.maximum(speed, cfg.dir_min_speed) * np.maximum(speed_cmd, 1e-6))
+    knee = np.maximum(speed_cmd, cfg.dir_min_speed)
+    cos = np.sum(omega * omega_cmd, axis=-1) / (np.maximum(speed, knee) * knee)
     return {
         "pos": cfg.w_pos * np.exp(-dist / cfg.sigma_pos),
         "mag": cfg.w_mag * np.exp(-np.abs(speed - speed_cmd) / cfg.sigma_mag),
@@ -143,14 +189,17 @@ def reward_terms(
     }
 
 
-def target_position(cfg: TaskConfig, palm_top: float, cube_size_mm: int | None) -> np.ndarray:
-    """p*: the palm centre, the cube resting on the palm."""
-    half = 0.0 if cube_size_mm is None else cube_size_mm / 2000.0
-    return np.array([*cfg.target_xy, palm_top + half + 0.001])
+def target_position(cfg: TaskConfig, palm_top: float, cube_size_mm: float | np.ndarray | None) -> np.ndarray:
+    """p*: the palm centre, the cube resting on the palm; (3,) for one size, (N, 3) for N sizes."""
+    half = np.asarray(0.0 if cube_size_mm is None else cube_size_mm, dtype=float) / 2000.0
+    out = np.zeros((*half.shape, 3))
+    out[..., :2] = cfg.target_xy
+    out[..., 2] = palm_top + half + 0.001
+    return out
 
 
 def dropped(cfg: TaskConfig, cube_pos: np.ndarray, target: np.ndarray, palm_top: float) -> np.ndarray:
-    off = np.linalg.norm(cube_pos[:, :2] - target[:2], axis=-1)
+    off = np.linalg.norm(cube_pos[:, :2] - target[..., :2], axis=-1)
     low = cube_pos[:, 2] < palm_top + cfg.drop_below
     return low | (off > cfg.drop_radius) | ~np.isfinite(cube_pos).all(-1)
 

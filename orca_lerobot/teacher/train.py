@@ -44,7 +44,16 @@ CURVE_FIELDS = (
     "eval_dfsr",
     "eval_dc",
     "eval_rpm_neg",
+    "eval_dc_neg",
+    "eval_rpm_45",
+    "eval_dc_45",
+    "eval_rpm_65",
+    "eval_dc_65",
 )
+# The learning curve's evaluations: (column suffix, signed command rad/s, cube mm or None for the
+# run's own cube). eval_rpm / eval_rpm_neg are +z / -z at the run's cube; the 45 and 65 mm columns
+# are in the run's trained direction (+z for a random sign).
+EVAL_CELLS = (("", 1.5, None), ("_neg", -1.5, None), ("_45", None, 45), ("_65", None, 65))
 
 
 class BudgetExceeded(Exception):
@@ -138,13 +147,17 @@ class TeacherRunner(OnPolicyRunner):
         }
         if it % cfg.eval_interval == 0:
             self.last_eval = self.evaluate()
-            for k in ("rpm", "ra", "dfsr", "dc", "rpm_neg"):
-                row[f"eval_{k}"] = round(self.last_eval[k]["mean"], 3)
-                self.logger.writer.add_scalar(f"Eval/{k}", self.last_eval[k]["mean"], it)
+            for k, v in self.last_eval.items():
+                if f"eval_{k}" in CURVE_FIELDS and v["mean"] is not None:
+                    row[f"eval_{k}"] = round(v["mean"], 3)
+                    self.logger.writer.add_scalar(f"Eval/{k}", v["mean"], it)
             self._append_curve(row)
         rpm = ""
         if self.last_eval and it % cfg.eval_interval == 0:
-            rpm = f" | eval {format_metrics(self.last_eval)} | -z RPM {self.last_eval['rpm_neg']['mean']:.2f}"
+            e = self.last_eval
+            rpm = f" | eval +z {format_metrics(e)} | -z RPM {e['rpm_neg']['mean']:.2f} DC {e['dc_neg']['mean']:.2f}"
+            rpm += f" | 45 mm RPM {e['rpm_45']['mean']:.2f}"
+            rpm += f" | 65 mm RPM {e['rpm_65']['mean']:.2f} DC {e['dc_65']['mean']:.2f}"
         print(
             f"[{cfg.actor}] it {it} | {row['wall_minutes']:.1f} min | {row['env_steps'] / 1e6:.2f}M steps | "
             f"{row['steps_per_s']} steps/s (learn {100 * row['learn_fraction']:.0f}%) | return {ret:.1f} | "
@@ -167,18 +180,29 @@ class TeacherRunner(OnPolicyRunner):
             w.writerow({k: row.get(k, "") for k in CURVE_FIELDS})
 
     def evaluate(self) -> dict:
-        """Deterministic actions at +1.5 rad/s (a short version of the paper's protocol), and the
-        RPM at -1.5 rad/s beside it: a hand is not symmetric, and PPO may learn one direction first."""
+        """Deterministic actions (a short version of the paper's protocol) in each of EVAL_CELLS:
+        both directions, since a hand is not symmetric and PPO may learn one direction first, and
+        the ends of the cube range. Keys: ``rpm``, ``ra``, ``dfsr``, ``dc`` (+z), ``rpm_neg``, ...."""
         cfg = self.train_cfg
         policy = RslRlPolicy(self.alg.get_policy(), cfg.actor, self.env.action_map.to_meta())
+        command = cfg.sim.task.command
+        trained = 1.0 if command.random_sign else float(command.direction)
         try:
             out = {}
-            for speed in (1.5, -1.5):
+            for suffix, speed, cube in EVAL_CELLS:
                 sim = trial_sim_config(
-                    cfg.sim.cube_size_mm or 55, cfg.eval_envs, cfg.eval_seconds, 10_000, speed, nthread=1, base=cfg.sim
+                    cube or cfg.sim.cube_size_mm or 55,
+                    cfg.eval_envs,
+                    cfg.eval_seconds,
+                    10_000,
+                    speed if speed is not None else 1.5 * trained,
+                    nthread=1,
+                    base=cfg.sim,
                 )
-                out[speed] = run_trials(policy, sim)
-            return {**out[1.5], "rpm_neg": out[-1.5]["rpm"]}
+                result = run_trials(policy, sim)
+                keys = ("rpm", "ra", "dfsr", "dc") if suffix == "" else ("rpm", "dc")
+                out.update({f"{k}{suffix}": result[k] for k in keys})
+            return out
         finally:
             self.alg.train_mode()
 

@@ -41,8 +41,8 @@ from lerobot.utils.decorators import check_if_already_connected, check_if_not_co
 from lerobot.utils.errors import DeviceNotConnectedError
 
 from orca_lerobot import hand as H
+from orca_lerobot.command import CommandShaper
 from orca_lerobot.robots import features
-from orca_lerobot.robots.features import CommandShaper
 
 from .config_orca_hand import OrcaHandConfig
 

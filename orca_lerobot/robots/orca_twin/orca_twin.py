@@ -5,9 +5,9 @@ dropped cube is re-placed on the palm and the episode goes on).  The joint senso
 encoders are the task's models, so ``observation.state`` is what the real hand would report and a
 dataset recorded here has the real hand's layout (``orca_lerobot.robots.features``).
 
-Each ``send_action`` shapes the target exactly as the real hand does (``CommandShaper``: ROM clamp,
-the task's EMA, the per-tick rate limit, wrist at 0) and advances physics by one control period
-(50 ms).  The twin never sleeps: lerobot's loops hold the rate with ``precise_sleep``, so running
+Each ``send_action`` hands the target to the task's ``step``, whose ``CommandShaper`` is the real
+hand's (ROM clamp, the task's EMA, the per-tick rate limit, wrist at 0), and advances physics by
+one control period (50 ms).  The twin never sleeps: lerobot's loops hold the rate with ``precise_sleep``, so running
 ``lerobot-record --dataset.fps=20`` paces it in real time, and anything else can step it as fast as
 it likes.
 """
@@ -20,7 +20,6 @@ from lerobot.utils.decorators import check_if_already_connected, check_if_not_co
 
 from orca_lerobot import hand as H
 from orca_lerobot.robots import features
-from orca_lerobot.robots.features import CommandShaper
 
 from .config_orca_twin import OrcaTwinConfig
 
@@ -34,10 +33,6 @@ class OrcaTwin(features.OrcaFeaturesMixin, Robot):
     def __init__(self, config: OrcaTwinConfig):
         super().__init__(config)
         self.config = config
-        from orca_lerobot.sim.task import TaskConfig
-
-        self.ema_alpha = TaskConfig().ema_alpha  # the task applies it; the shaper must agree
-        self.shaper = CommandShaper(self.ema_alpha, config.max_step_rad, config.hold_wrist_zero)
         self.batch = None
         self._obs: dict[str, np.ndarray] | None = None
         self.drops = 0
@@ -51,6 +46,11 @@ class OrcaTwin(features.OrcaFeaturesMixin, Robot):
         return True
 
     @property
+    def shaper(self):
+        """The command path: the task's own ``CommandShaper`` (batch of one)."""
+        return self.batch.shaper
+
+    @property
     def sim_observation(self) -> dict[str, np.ndarray]:
         """The task's full observation of the last step (privileged groups included), for diagnostics."""
         return {k: v[0].copy() for k, v in self._obs.items()}
@@ -62,7 +62,9 @@ class OrcaTwin(features.OrcaFeaturesMixin, Robot):
         from orca_lerobot.sim.randomize import RandomizationConfig
 
         c = self.config
-        task = T.TaskConfig(lock_wrist=c.hold_wrist_zero, command=T.CommandConfig(fixed_speed=c.goal_speed))
+        task = T.TaskConfig(
+            lock_wrist=c.hold_wrist_zero, max_step_rad=c.max_step_rad, command=T.CommandConfig(fixed_speed=c.goal_speed)
+        )
         sim = SimConfig(
             num_envs=1,
             nthread=1,
@@ -80,7 +82,6 @@ class OrcaTwin(features.OrcaFeaturesMixin, Robot):
         """A new episode of the task: home pose with noise, the cube re-placed, a new command."""
         self.batch.reset_all()
         self._obs = self.batch.observations()
-        self.shaper.reset(self.batch.applied[0], prev_action=H.action_to_joint(self.batch.prev_action[0]))
         self.drops = 0
 
     def calibrate(self) -> None:
@@ -91,23 +92,16 @@ class OrcaTwin(features.OrcaFeaturesMixin, Robot):
 
     @check_if_not_connected
     def get_observation(self) -> dict[str, float]:
-        groups = {k: self._obs[k][0] for k in SENSOR_GROUPS}
-        groups["prev_action"] = self.shaper.prev_action
-        groups["prev_command"] = self.shaper.prev_command
+        groups = {k: self._obs[k][0] for k in (*SENSOR_GROUPS, "prev_action", "prev_command")}
         return features.observation_from_groups(groups)
 
     @check_if_not_connected
     def send_action(self, action: dict[str, float]) -> dict[str, float]:
-        target = features.action_to_vector(action)  # ValueError naming the joint, as on the hand
-        applied = self.shaper.applied.copy()
-        command = self.shaper(target)
-        # The task applies its own EMA to what it is given; hand it the target whose EMA is `command`
-        # (between the previous command and the clamped target, so inside the ROM).
-        sim_target = applied + (command - applied) / self.ema_alpha
-        obs, _, _, _, info = self.batch.step(H.joint_to_action(sim_target)[None])
+        target = H.clamp_to_rom(features.action_to_vector(action))  # ValueError naming the joint, as on the hand
+        obs, _, _, _, info = self.batch.step(H.joint_to_action(target)[None])
         self._obs = obs
         self.drops += int(info["drop"][0])
-        return features.vector_to_action(command)
+        return features.vector_to_action(self.batch.applied[0])
 
     @check_if_not_connected
     def disconnect(self) -> None:

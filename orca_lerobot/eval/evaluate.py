@@ -6,6 +6,8 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
+
 from orca_lerobot.eval.harness import BatchPolicy, format_metrics, run_trials, trial_sim_config
 
 
@@ -27,6 +29,18 @@ def check_policy_files(path: Path) -> None:
             raise PolicyLoadError(f"{f}: not a readable safetensors file ({exc})") from exc
 
 
+def check_finite_weights(path: Path) -> None:
+    """Every tensor of every ``*.safetensors`` in the folder is finite: a NaN policy is not shipped."""
+    from safetensors.numpy import load_file
+
+    check_policy_files(path)
+    for f in sorted(path.glob("*.safetensors")):
+        for name, t in load_file(str(f)).items():
+            if t.dtype.kind == "f" and not np.isfinite(t).all():
+                n = int((~np.isfinite(t)).sum())
+                raise PolicyLoadError(f"{f}: tensor {name} has {n} non-finite values (NaN or inf): a broken policy")
+
+
 def read_policy_config(path: Path) -> dict:
     cfg_file = path / "config.json"
     if not cfg_file.is_file():
@@ -41,15 +55,19 @@ def read_policy_config(path: Path) -> dict:
 
 
 def load_policy(path: str | Path) -> BatchPolicy:
-    """A shipped PPO folder (config.json type orca_rsl_rl_mlp) or a LeRobot pretrained_model."""
+    """A shipped PPO folder (config.json type orca_rsl_rl_mlp), a pair of direction specialists
+    (orca_rsl_rl_pair) or a LeRobot pretrained_model."""
     path = Path(path)
     kind = read_policy_config(path).get("type")
-    check_policy_files(path)
-    from orca_lerobot.teacher.policy import POLICY_KIND, RslRlPolicy
+    from orca_lerobot.teacher.policy import PAIR_KIND, PAIR_MEMBERS, POLICY_KIND, DirectionPairPolicy, RslRlPolicy
 
+    for folder in [path] + ([path / m for m in PAIR_MEMBERS] if kind == PAIR_KIND else []):
+        check_policy_files(folder)
     try:
         if kind == POLICY_KIND:
             return RslRlPolicy.from_dir(path)
+        if kind == PAIR_KIND:
+            return DirectionPairPolicy.from_dir(path)
         if kind == "pt":
             from orca_lerobot.eval.lerobot_policy import LeRobotBatchPolicy
 

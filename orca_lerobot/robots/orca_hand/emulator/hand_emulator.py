@@ -1,0 +1,503 @@
+"""An ORCA v1 hand behind two pseudo-terminals, with faults injected at the wire.
+
+``HandEmulator`` opens two ptys (``os.openpty``, raw mode) whose slave paths orca-core opens as it
+would open ``/dev/ttyUSB*``: the Dynamixel chain (17 motors, :mod:`.dynamixel`) and the
+joint-encoder board (:mod:`.encoder_stream`).  Three threads: the physics (:mod:`.physics`, real
+time), the bus (parse instruction packets, answer, apply wire faults) and the encoder stream.  A
+motor answers only when the host's port runs at the motor's Baud Rate register (read from the pty's
+termios), as a real chain stays silent at the wrong rate.
+
+Faults (each a method; ``arm`` fires one after a number of goal-position writes):
+``drop_status`` / ``delay_status`` / ``corrupt_crc`` (the next status packets), ``silence`` (a
+motor loses power: limp and mute), ``overload`` (Hardware Error Status bit 5; torque drops by the
+Shutdown mask, the Alert bit rides every status packet until a reboot), ``encoder_parity`` and
+``encoder_angle_error`` (a slot's word), ``encoder_stall`` (the stream stops), ``vanish`` (the
+port disappears: the pty master closes, the host's next read or write fails as after an unplug).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import json
+import logging
+import math
+import os
+import select
+import subprocess
+import sys
+import termios
+import threading
+import time
+import tty
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from orca_lerobot import hand as H
+
+from .dynamixel import BAUD_RATES, HW_OVERLOAD, DynamixelBus, Motor, PacketParser
+from .encoder_stream import FRAME_HZ, encoder_frame
+from .physics import POS_SCALE, HandPhysics, model_number
+
+logger = logging.getLogger(__name__)
+
+SPEEDS = {getattr(termios, f"B{b}"): b for b in BAUD_RATES.values() if hasattr(termios, f"B{b}")}
+
+
+@dataclass
+class StatusFault:
+    kind: str  # "drop" | "delay" | "crc"
+    remaining: int  # packets left; -1: every packet from now on
+    motor: int | None = None  # None: any motor
+    delay_s: float = 0.0
+
+
+@dataclass
+class WireFaults:
+    status: list[StatusFault] = field(default_factory=list)
+    parity: dict[int, int] = field(default_factory=dict)  # slot -> frames left (-1: until cleared)
+    angle_error: dict[int, int] = field(default_factory=dict)
+    stall_until: float = 0.0
+    triggers: list[tuple[int, Callable[[], None]]] = field(default_factory=list)  # (goal writes, fault)
+
+    def take_status(self, motor: int) -> StatusFault | None:
+        for f in self.status:
+            if f.remaining != 0 and (f.motor is None or f.motor == motor):
+                if f.remaining > 0:
+                    f.remaining -= 1
+                return f
+        return None
+
+    @staticmethod
+    def take_slots(table: dict[int, int]) -> set[int]:
+        out = set()
+        for slot, left in list(table.items()):
+            if left == 0:
+                del table[slot]
+                continue
+            out.add(slot)
+            if left > 0:
+                table[slot] = left - 1
+        return out
+
+
+def _open_pty() -> tuple[int, int, str]:
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    os.set_blocking(master, False)
+    return master, slave, os.ttyname(slave)
+
+
+def encoder_slot(joint: str) -> int:
+    from orca_core.hardware.sensing.constants import JOINT_TO_ENCODER_SLOT
+
+    return JOINT_TO_ENCODER_SLOT["thumb_cmc" if joint == "thumb_pip" else joint]
+
+
+class HandEmulator:
+    """The emulated hand; ``start()`` opens the ports and runs it, ``stop()`` closes everything."""
+
+    def __init__(self, seed: int = 0, cube_size_mm: int | None = 55, baud: int = 3_000_000, encoders: bool = True):
+        if baud not in BAUD_RATES.values():
+            raise ValueError(f"baud {baud} is not a Dynamixel rate ({sorted(BAUD_RATES.values())})")
+        self.physics = HandPhysics(seed=seed, cube_size_mm=cube_size_mm)
+        baud_index = next(k for k, v in BAUD_RATES.items() if v == baud)
+        self.motors = [Motor(t.motor_id, model_number(t)) for t in self.physics.tx]
+        for m in self.motors:
+            m.mem[8] = baud_index
+        self.bus = DynamixelBus(self.motors, on_write=self._on_write)
+        self.faults = WireFaults()
+        self.encoders = encoders
+        self.goal_writes = 0  # sync writes to Goal Position (one per commanded tick)
+        self._stop = threading.Event()
+        self._threads: list[threading.Thread] = []
+        self._fds: dict[str, tuple[int, int]] = {}
+        self.motor_port = self.encoder_port = ""
+        self.frames_sent = 0
+        self._write_lock = threading.Lock()
+        self._publish_presents()
+
+    # ------------------------------------------------------------------ lifecycle
+    def start(self) -> HandEmulator:
+        m_master, m_slave, self.motor_port = _open_pty()
+        self._fds["motor"] = (m_master, m_slave)
+        threads = [("physics", self._physics_loop), ("bus", self._bus_loop)]
+        if self.encoders:
+            e_master, e_slave, self.encoder_port = _open_pty()
+            self._fds["encoder"] = (e_master, e_slave)
+            threads.append(("encoders", self._encoder_loop))
+        self.physics.t = time.monotonic()
+        for name, fn in threads:
+            t = threading.Thread(target=fn, name=f"HandEmulator-{name}", daemon=True)
+            t.start()
+            self._threads.append(t)
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        for t in self._threads:
+            t.join(timeout=2.0)
+        for which in list(self._fds):
+            self._close(which)
+
+    def __enter__(self) -> HandEmulator:
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    def _close(self, which: str) -> None:
+        fds = self._fds.pop(which, None)
+        if fds is not None:
+            for fd in fds:
+                with contextlib.suppress(OSError):
+                    os.close(fd)
+
+    # ------------------------------------------------------------------ faults
+    def drop_status(self, n: int = 1, motor: int | None = None) -> None:
+        """The next ``n`` status packets (of ``motor``, or any) never reach the host; -1: all."""
+        with self.bus.lock:
+            self.faults.status.append(StatusFault("drop", n, motor))
+
+    def delay_status(self, seconds: float, n: int = 1, motor: int | None = None) -> None:
+        """The next ``n`` status packets arrive ``seconds`` late (after the host has timed out)."""
+        with self.bus.lock:
+            self.faults.status.append(StatusFault("delay", n, motor, seconds))
+
+    def corrupt_crc(self, n: int = 1, motor: int | None = None) -> None:
+        """The next ``n`` status packets carry a wrong CRC (a noisy line); -1: all of them."""
+        with self.bus.lock:
+            self.faults.status.append(StatusFault("crc", n, motor))
+
+    def clear_faults(self) -> None:
+        with self.bus.lock:
+            self.faults.status.clear()
+            self.faults.parity.clear()
+            self.faults.angle_error.clear()
+            self.faults.stall_until = 0.0
+
+    def silence(self, motor: int) -> None:
+        """The motor loses power: it stops answering and goes limp."""
+        with self.bus.lock:
+            self.motor(motor).offline_until = math.inf
+            self.physics.command(motor - 1, 64, 0, self.motor(motor))
+
+    def overload(self, motor: int) -> None:
+        """The motor latches an overload (Hardware Error Status 0x20) as after a sustained stall."""
+        with self.bus.lock:
+            m = self.motor(motor)
+            m.latch(HW_OVERLOAD)
+            if not m.torque:
+                self.physics.command(motor - 1, 64, 0, m)
+
+    def encoder_parity(self, joint: str, frames: int = -1) -> None:
+        """``joint``'s encoder word fails parity in the next ``frames`` frames (-1: until cleared)."""
+        with self.bus.lock:
+            self.faults.parity[encoder_slot(joint)] = frames
+
+    def encoder_angle_error(self, joint: str, frames: int = -1) -> None:
+        with self.bus.lock:
+            self.faults.angle_error[encoder_slot(joint)] = frames
+
+    def encoder_stall(self, seconds: float) -> None:
+        """The encoder board sends nothing for ``seconds``."""
+        with self.bus.lock:
+            self.faults.stall_until = time.monotonic() + seconds
+
+    def vanish(self, which: str = "motor") -> None:
+        """``"motor"``, ``"encoder"`` or ``"both"`` ports disappear, as when a USB cable is pulled."""
+        for w in ("motor", "encoder") if which == "both" else (which,):
+            with self._write_lock:
+                self._close(w)
+
+    def arm(self, after_goal_writes: int, fault: str, *args) -> None:
+        """Fire fault method ``fault(*args)`` once the host has written goal positions
+        ``after_goal_writes`` more times (a tick-counted trigger, independent of start-up time)."""
+        if fault not in FAULTS:
+            raise ValueError(f"unknown fault {fault!r}; known: {', '.join(FAULTS)}")
+        action = getattr(self, fault)
+        with self.bus.lock:
+            self.faults.triggers.append((self.goal_writes + after_goal_writes, lambda: action(*args)))
+
+    # ------------------------------------------------------------------ inspection
+    def motor(self, motor_id: int) -> Motor:
+        return self.bus.motors[motor_id]
+
+    def joint_positions(self) -> np.ndarray:
+        """The true joint angles (rad, joint-table order)."""
+        with self.physics.lock:
+            return self.physics.q()
+
+    def torque_enabled(self) -> dict[int, bool]:
+        with self.bus.lock:
+            return {m.dxl_id: m.torque for m in self.motors}
+
+    def stats(self) -> dict:
+        """Wire traffic and counters (bench, tests)."""
+        with self.bus.lock:
+            out = self.bus.stats.snapshot()
+            out.update(
+                goal_writes=self.goal_writes,
+                encoder_frames=self.frames_sent,
+                physics_steps=self.physics.steps,
+                physics_lag_steps=self.physics.lag_steps,
+                reboots={m.dxl_id: m.reboots for m in self.motors if m.reboots},
+                hardware_errors={m.dxl_id: m.hardware_error for m in self.motors if m.hardware_error},
+            )
+        return out
+
+    def record_instructions(self, on: bool = True) -> list[tuple[str, int, int, int]]:
+        """Start (``on``) or stop logging ``(instruction, id, address, length)``; returns the log so far."""
+        with self.bus.lock:
+            log = list(self.bus.log or [])
+            self.bus.log = [] if on else None
+        return log
+
+    def truth_calibration(self, path: Path) -> Path:
+        """An orca-core calibration.yaml from the emulator's own transmissions (what a perfect
+        hard-stop sweep would find), so tests need not drive all 28 calibration steps."""
+        ph = self.physics
+        limits, ratios, anchors = {}, {}, {}
+        for t in ph.tx:
+            j = t.joint_index
+            ends = sorted(t.theta0 + t.sign * t.ratio * np.array([H.ROM_LOW[j], H.ROM_HIGH[j]]))
+            limits[t.motor_id] = [float(e) for e in ends]
+            ratios[t.motor_id] = float(t.ratio * math.pi / 180.0)
+            if t.joint not in ("wrist", "thumb_pip"):
+                anchors[t.joint] = {"enc_at_anchor_count": int(t.anchor_count)}
+        doc = {
+            "motor_limits": limits,
+            "joint_to_motor_ratios": ratios,
+            "joint_encoder_calibration": anchors,
+            "calibrated": True,
+            "wrist_calibrated": True,
+        }
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(yaml.safe_dump(doc))
+        return path
+
+    # ------------------------------------------------------------------ threads
+    def _on_write(self, motor: Motor, address: int, value: int) -> None:
+        self.physics.command(motor.dxl_id - 1, address, value, motor)
+
+    def _publish_presents(self) -> None:
+        p = self.physics.presents()
+        with self.bus.lock:
+            for i, m in enumerate(self.motors):
+                mem = m.mem
+                mem[122] = int(p["moving"][i])
+                mem[126:128] = int(p["current"][i]).to_bytes(2, "little", signed=True)
+                mem[128:132] = int(p["velocity"][i]).to_bytes(4, "little", signed=True)
+                mem[132:136] = int(p["position"][i]).to_bytes(4, "little", signed=True)
+                mem[146] = int(min(255, max(0, p["temperature"][i])))
+                mem[120:122] = (int(time.monotonic() * 1000) % 32768).to_bytes(2, "little")
+
+    def _physics_loop(self) -> None:
+        while not self._stop.is_set():
+            self.physics.advance_to(time.monotonic())
+            self._publish_presents()
+            time.sleep(self.physics.dt)
+
+    def _host_baud(self, master: int) -> int | None:
+        try:
+            return SPEEDS.get(termios.tcgetattr(master)[5])
+        except termios.error:
+            return None
+
+    def _bus_loop(self) -> None:
+        parser = PacketParser()
+        master = self._fds["motor"][0]
+        while not self._stop.is_set() and "motor" in self._fds:
+            try:
+                ready, _, _ = select.select([master], [], [], 0.05)
+                if not ready:
+                    continue
+                data = os.read(master, 4096)
+            except OSError as e:
+                if e.errno in (errno.EAGAIN, errno.EINTR):
+                    continue
+                return  # the port vanished
+            self.bus.stats.host_bytes += len(data)
+            baud = self._host_baud(master)
+            for ins in parser.feed(data):
+                now = time.monotonic()
+                if baud is None or any(BAUD_RATES.get(m.mem[8]) != baud for m in self.motors):
+                    continue  # a motor at another rate sees noise and stays silent
+                replies = self.bus.handle(ins, now)
+                self._after_instruction(ins)
+                self._send_replies(master, replies)
+            self.bus.stats.crc_errors = parser.crc_errors
+
+    def _after_instruction(self, ins) -> None:
+        if ins.inst == 0x83 and int.from_bytes(ins.params[0:2], "little") == 116:
+            with self.bus.lock:
+                self.goal_writes += 1
+                due = [f for at, f in self.faults.triggers if at <= self.goal_writes]
+                self.faults.triggers = [(at, f) for at, f in self.faults.triggers if at > self.goal_writes]
+            for fault in due:
+                fault()
+
+    def _send_replies(self, master: int, replies: list[tuple[int, bytes]]) -> None:
+        if not replies:
+            return
+        delay_us = 2 * self.motors[0].mem[9]
+        if delay_us:
+            time.sleep(delay_us * 1e-6)  # Return Delay Time before the first reply
+        out = bytearray()
+        for motor_id, raw in replies:
+            with self.bus.lock:
+                fault = self.faults.take_status(motor_id)
+            if fault is None:
+                out += raw
+            elif fault.kind == "crc":
+                out += raw[:-1] + bytes([raw[-1] ^ 0x5A])
+            elif fault.kind == "delay":
+                timer = threading.Timer(fault.delay_s, self._write, args=(master, raw))
+                timer.daemon = True
+                timer.start()
+            # "drop": nothing goes out
+        self._write(master, bytes(out))
+
+    def _write(self, master: int, data: bytes) -> None:
+        if not data:
+            return
+        with self._write_lock:
+            if "motor" not in self._fds and "encoder" not in self._fds:
+                return
+            try:
+                os.write(master, data)
+            except OSError as e:
+                if e.errno != errno.EAGAIN:  # no reader: the bytes are lost, as on a wire
+                    logger.debug("emulator write failed: %s", e)
+                return
+        if master == self._fds.get("motor", (None,))[0]:
+            self.bus.stats.device_bytes += len(data)
+
+    def _encoder_loop(self) -> None:
+        master = self._fds["encoder"][0]
+        period = 1.0 / FRAME_HZ
+        next_t = time.monotonic()
+        while not self._stop.is_set() and "encoder" in self._fds:
+            now = time.monotonic()
+            if now < next_t:
+                time.sleep(next_t - now)
+                continue
+            next_t = max(next_t + period, now - period)
+            with self.bus.lock:
+                if now < self.faults.stall_until:
+                    continue
+                parity = self.faults.take_slots(self.faults.parity)
+                angle = self.faults.take_slots(self.faults.angle_error)
+            with self.physics.lock:
+                counts = self.physics.encoder_counts()
+            with self._write_lock:
+                if "encoder" not in self._fds:
+                    return
+                try:
+                    os.write(master, encoder_frame(counts, parity, angle))
+                    self.frames_sent += 1
+                except OSError as e:
+                    if e.errno != errno.EAGAIN:
+                        return
+
+
+FAULTS = (
+    "drop_status",
+    "delay_status",
+    "corrupt_crc",
+    "silence",
+    "overload",
+    "encoder_parity",
+    "encoder_angle_error",
+    "encoder_stall",
+    "vanish",
+    "clear_faults",
+)
+REMOTE = (*FAULTS, "arm", "joint_positions", "torque_enabled", "stats", "record_instructions", "truth_calibration")
+
+
+class EmulatorProcess:
+    """:class:`HandEmulator` in a process of its own, as a hand is a device of its own: the host's
+    threads (orca-core's busy-polling reads, its 200 Hz loop) do not share an interpreter with the
+    hand's.  Fault and inspection methods are forwarded over a pair of pipes (no sockets)."""
+
+    def __init__(self, **kwargs):
+        self._kwargs = kwargs
+        self._lock = threading.Lock()
+        self._proc: subprocess.Popen | None = None
+        self.motor_port = self.encoder_port = ""
+
+    def start(self, timeout: float = 60.0) -> EmulatorProcess:
+        from multiprocessing.connection import Connection
+
+        to_child_r, to_child_w = os.pipe()
+        from_child_r, from_child_w = os.pipe()
+        serve = f"{__package__}.serve"
+        cmd = [sys.executable, "-m", serve, str(to_child_r), str(from_child_w), json.dumps(self._kwargs)]
+        env = {**os.environ, "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "1")}
+        self._proc = subprocess.Popen(cmd, pass_fds=(to_child_r, from_child_w), env=env)
+        os.close(to_child_r)
+        os.close(from_child_w)
+        self._send = Connection(to_child_w, readable=False)
+        self._recv = Connection(from_child_r, writable=False)
+        if not self._recv.poll(timeout):
+            self.stop()
+            raise RuntimeError(f"the hand emulator did not start within {timeout:.0f} s")
+        self.motor_port, self.encoder_port = self._recv.recv()
+        return self
+
+    def call(self, name: str, *args):
+        with self._lock:
+            self._send.send((name, args))
+            status, value = self._recv.recv()
+        if status == "error":
+            raise RuntimeError(f"hand emulator {name}: {value}")
+        return value
+
+    def __getattr__(self, name: str):
+        if name in REMOTE:
+            return lambda *args: self.call(name, *args)
+        raise AttributeError(name)
+
+    def stop(self) -> None:
+        proc, self._proc = self._proc, None
+        if proc is None:
+            return
+        with contextlib.suppress(OSError, EOFError):
+            self._send.send(("stop", ()))
+        try:
+            proc.wait(timeout=5.0)
+        except subprocess.TimeoutExpired:
+            proc.terminate()
+            proc.wait(timeout=2.0)
+        self._send.close()
+        self._recv.close()
+
+
+@contextlib.contextmanager
+def emulated_hand(
+    seed: int = 0,
+    cube_size_mm: int | None = 55,
+    baud: int = 3_000_000,
+    encoders: bool = True,
+    process: bool = True,
+) -> Iterator[HandEmulator | EmulatorProcess]:
+    """``with emulated_hand() as hand: ... hand.motor_port, hand.encoder_port, hand.overload(15) ...``
+
+    ``process=True`` (default) runs the hand in its own process; ``False`` in threads of this one."""
+    kwargs = dict(seed=seed, cube_size_mm=cube_size_mm, baud=baud, encoders=encoders)
+    emu = EmulatorProcess(**kwargs) if process else HandEmulator(**kwargs)
+    emu.start()
+    try:
+        yield emu
+    finally:
+        emu.stop()
+
+
+def shaft_counts(theta: np.ndarray) -> np.ndarray:
+    """Present Position units of shaft angles (rad)."""
+    return np.round(np.asarray(theta) / POS_SCALE).astype(np.int64)

@@ -82,7 +82,8 @@ def test_fingers_collide_with_each_other_and_the_home_pose_is_free():
             mujoco.mj_geomDistance(m, d, m.pair_geom1[i], m.pair_geom2[i], 0.05, np.zeros(6)) for i in range(m.npair)
         ]
         worst = min(worst, *gaps)
-    assert -0.002 < worst < 0.0005  # they touch, and overlap by less than 2 mm
+    margin = ModelConfig().hand_contact_margin
+    assert -0.002 < worst < margin + 0.0005  # they meet (within the contact margin), < 2 mm inside
 
 
 def test_cube_size_outside_the_range_is_refused():
@@ -131,3 +132,20 @@ def test_a_command_can_change_once_mid_episode():
     for _ in range(60):
         b.step(H.joint_to_action(b.applied))
     assert np.all(b.speed != first)
+
+
+def test_interpenetration_check_sees_fingers_inside_each_other():
+    from orca_lerobot.sim.interpenetration import checked_pairs, deepest_overlap
+
+    m = build_model(ModelConfig(cube_size_mm=None))
+    pairs = checked_pairs(m)
+    names = {(m.geom(a).name, m.geom(b).name) for a, b in pairs}
+    assert ("right_thumb_dp_col0", "right_index_ip_col0") in names
+    assert not any("tower" in a or "tower" in b for a, b in names)  # a loose hull, left out
+    d = mujoco.MjData(m)
+    assert deepest_overlap(m, d, pairs)[0] == 0.0  # the zero pose is free by construction of the set
+    jq = [m.jnt_qposadr[m.joint(n).id] for n in H.JOINT_NAMES]
+    d.qpos[jq] = T.TaskConfig().home_pose()
+    d.qpos[m.jnt_qposadr[m.joint("thumb_abd").id]] = np.deg2rad(14)  # the first teacher's home
+    depth, k = deepest_overlap(m, d, pairs)
+    assert depth > 0.005 and "thumb" in m.geom(pairs[k][0]).name

@@ -66,6 +66,10 @@ class ModelConfig:
     # Finger-finger and finger-palm contacts (hand_contact_pairs). Off only reproduces the model of
     # the first teacher, whose gait needed fingers to pass through each other.
     hand_contacts: bool = True
+    # The hand pairs engage this far apart (m) and are stiffer than MuJoCo's default (solimp 0.9-0.95),
+    # so that the 1 N m finger motors pressing two links together leave them < 2 mm inside each other.
+    hand_contact_margin: float = 0.002
+    hand_contact_solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
 
 
 def combined_friction(cube: float | np.ndarray, hand_: float | np.ndarray) -> float | np.ndarray:
@@ -174,7 +178,9 @@ def build_spec(cfg: ModelConfig = ModelConfig()) -> mujoco.MjSpec:
             for g1 in geoms[b1]:
                 for g2 in geoms[b2]:
                     # frictionless (condim 1): these contacts keep fingers apart; they carry no load
-                    spec.add_pair(geomname1=g1, geomname2=g2, condim=1)
+                    pair = spec.add_pair(geomname1=g1, geomname2=g2, condim=1)
+                    pair.margin = cfg.hand_contact_margin
+                    pair.solimp = [*cfg.hand_contact_solimp, 0.5, 2.0]
     for j in hand.JOINTS:
         a = spec.add_actuator(name=j.name, target=j.name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         wrist = j.name == "wrist"

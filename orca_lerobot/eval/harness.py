@@ -35,6 +35,7 @@ def trial_sim_config(
     speed: float,
     nthread: int = 0,
     base: SimConfig | None = None,
+    world: str = "sim",
 ) -> SimConfig:
     base = base or SimConfig()
     task = dataclasses.replace(
@@ -49,6 +50,7 @@ def trial_sim_config(
         trial_mode=True,
         nthread=nthread,
         task=task,
+        world=world,
     )
 
 

@@ -27,6 +27,7 @@ from orca_lerobot.sim.model import (
     palm_top,
 )
 from orca_lerobot.sim.pregrasp import PregraspTable
+from orca_lerobot.sim.proxy import PROXY, build_proxy_model, proxy_motor_encoder
 from orca_lerobot.sim.randomize import RandomizationConfig, Randomizer
 from orca_lerobot.sim.rotations import (
     angular_velocity,
@@ -51,6 +52,9 @@ class SimConfig:
     # None: every env keeps cube_size_mm.
     cube_size_range_mm: tuple[float, float] | None = None
     hand_contacts: bool = True  # finger-finger and finger-palm contacts (model.hand_contact_pairs)
+    # "sim": the training model; "proxy": orca_sim's mesh hand with fixed mismatches (sim.proxy),
+    # a world no policy was trained in. The task's geometry (p*, the pre-grasp) is the same in both.
+    world: str = "sim"
     nthread: int = 0  # 0: one thread per available core
     seed: int = 0
     trial_mode: bool = False  # evaluation: a drop re-places the cube and the trial goes on
@@ -59,6 +63,9 @@ class SimConfig:
     randomization: RandomizationConfig = RandomizationConfig()
     joint_sensor: JointSensorConfig = JointSensorConfig()
     motor_encoder: MotorEncoderConfig = MotorEncoderConfig()
+
+
+WORLDS = ("sim", "proxy")
 
 
 def default_threads() -> int:
@@ -72,8 +79,11 @@ class CubeRotationBatch:
     def __init__(self, cfg: SimConfig, seeds: list[int] | None = None):
         self.cfg = cfg
         self.n = n = cfg.num_envs
+        if cfg.world not in WORLDS:
+            raise ValueError(f"world must be one of {WORLDS}, got {cfg.world!r}")
         mcfg = ModelConfig(cube_size_mm=cfg.cube_size_mm, hand_contacts=cfg.hand_contacts)
-        self.model = build_model(mcfg)
+        task_model = build_model(mcfg)  # the task's geometry, in either world
+        self.model = task_model if cfg.world == "sim" else build_proxy_model(cfg.cube_size_mm)
         self.has_cube = cfg.cube_size_mm is not None
         self.batch = mujoco.batch.Batch(self.model, n, cfg.nthread or default_threads())
         self.qpos, self.qvel, self.ctrl = (self.batch.bind(k) for k in ("qpos", "qvel", "ctrl"))
@@ -98,9 +108,10 @@ class CubeRotationBatch:
             mcfg.hand_friction,
         )
         self.joint_sensors = JointSensors(cfg.joint_sensor, n, CONTROL_DT)
-        self.motor_encoders = MotorEncoders(cfg.motor_encoder, n, CONTROL_DT)
-        self.palm_top = palm_top(self.model)
-        self.pregrasp = PregraspTable(self.model, cfg.task, self.palm_top) if self.has_cube else None
+        motor = cfg.motor_encoder if cfg.world == "sim" else proxy_motor_encoder(cfg.motor_encoder)
+        self.motor_encoders = MotorEncoders(motor, n, CONTROL_DT)
+        self.palm_top = palm_top(task_model)
+        self.pregrasp = PregraspTable(task_model, cfg.task, self.palm_top) if self.has_cube else None
         self.target = np.tile(T.target_position(cfg.task, self.palm_top, cfg.cube_size_mm), (n, 1))  # p*, per env
         self.home = cfg.task.home_pose()
         self.max_steps = cfg.task.max_episode_steps
@@ -189,6 +200,8 @@ class CubeRotationBatch:
         for i in ids:
             r = self.rngs[i]
             self.latency[i] = r.integers(0, task.latency_steps + 1) if task.latency_steps > 0 else 0
+            if self.cfg.world == "proxy":
+                self.latency[i] = PROXY.latency_steps
             p = task.command.resample_prob
             self.resample_step[i] = r.integers(steps // 4, 3 * steps // 4) if p > 0 and r.random() < p else -1
 

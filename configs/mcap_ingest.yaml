@@ -32,3 +32,8 @@ max_gap_s: 0.25 # a topic silent for longer than this is refused
 speed: 1.5 # omega* about z in rad/s, signed: observation.goal and the task string
 target: [-0.01, 0.015, 0.052308] # p* in m: the simulation's target for the 55 mm cube
 episode_seconds: null # null: one episode per bag; a number splits bags into episodes of at most this long
+# Finite but impossible values are refused, naming key, joint and time (orca_lerobot/data/bounds.py):
+bounds:
+  rom_margin_rad: 0.35 # past the joint table's ROM by more than this (20 deg) is not a joint angle
+  max_joint_speed_rad_s: 100.0 # the whole ROM in one tick is ~40 rad/s; beyond 100 is a unit error
+  min_episode_frames: 5 # shorter episodes (0.25 s) have no motion to learn

@@ -70,10 +70,21 @@ def cmd_collect(args: argparse.Namespace, rest: list[str]) -> None:
 
     result = collect(_parse(CollectConfig, args.config, rest), command=args.command_line)
     print(json.dumps(result))
+    if result["interrupted"]:
+        raise SystemExit(
+            f"collect: interrupted by {result['interrupted']}: {result['episodes']} complete episodes kept in "
+            f"{result['root']} (a valid dataset, but not the run asked for: exit status 1)"
+        )
     print(
         f"dataset: {result['root']}  (train: lerobot-train --policy.type=pt --dataset.repo_id=... "
         f"--dataset.root={result['root']})"
     )
+
+
+def cmd_recover_partial(args: argparse.Namespace, rest: list[str]) -> None:
+    from orca_lerobot.data.recover import recover_partial
+
+    print(json.dumps(recover_partial(args.root, command=args.command_line)))
 
 
 def cmd_train_pt(args: argparse.Namespace, rest: list[str]) -> None:
@@ -198,6 +209,12 @@ def main(argv: list[str] | None = None) -> None:
     p = sub.add_parser("collect", help="policy rollouts (teacher, student, DAgger mixture) -> LeRobot dataset")
     p.add_argument("--config", help="draccus YAML, e.g. datasets/recipes/teacher_55mm.yaml")
     p.set_defaults(func=cmd_collect)
+
+    p = sub.add_parser(
+        "recover-partial", help="the complete episodes of an interrupted collect (ROOT.partial) -> the dataset ROOT"
+    )
+    p.add_argument("root", help="the dataset folder the interrupted write was for (not the .partial)")
+    p.set_defaults(func=cmd_recover_partial)
 
     p = sub.add_parser("to-schema", help="a lerobot-record/-rollout dataset of an ORCA robot -> the shared schema")
     p.add_argument("src", help="the recorded dataset's folder")

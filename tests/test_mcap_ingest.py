@@ -37,7 +37,7 @@ OFFSET = {SENSORS: 0.0, MOTORS: 0.3, COMMANDS: -0.3}
 
 def value(topic: str, k: int, joint: str) -> float:
     """What message k of a topic says about a joint: distinct per topic, message and joint."""
-    return OFFSET[topic] + 0.01 * k + 0.02 * hand.joint_index(joint)
+    return OFFSET[topic] + 0.001 * k + 0.02 * hand.joint_index(joint)  # within every ROM (bounds)
 
 
 def quat_xyzw(k: int) -> list[float]:

@@ -19,7 +19,15 @@ from pathlib import Path
 import pyarrow.parquet as pq
 
 from orca_lerobot.data import schema
-from orca_lerobot.data.writer import DatasetExistsError, partial_path, read_episode_info
+from orca_lerobot.data.destination import (
+    DatasetBusyError,
+    PartialLock,
+    check_destination,
+    check_partial_free,
+    move_into_place,
+    partial_path,
+)
+from orca_lerobot.data.writer import read_episode_info
 
 
 class AggregateError(ValueError):
@@ -39,19 +47,23 @@ def aggregate(
     sources = [Path(s).resolve() for s in sources]
     out = Path(out)
     check_sources(sources, out)
-    if out.exists() and not overwrite:
-        raise DatasetExistsError(f"{out} exists; pass overwrite=True (--overwrite) to replace it")
+    check_destination(out, overwrite, inputs=sources)
+    check_partial_free(out)
     partial = partial_path(out)
-    if partial.exists():
-        shutil.rmtree(partial)
     partial.parent.mkdir(parents=True, exist_ok=True)
     try:
-        try:
-            aggregate_datasets(
-                repo_ids=[f"local/{s.name}" for s in sources], aggr_repo_id=repo_id, roots=sources, aggr_root=partial
-            )
-        except ValueError as exc:  # LeRobot's refusal of sources that differ
+        aggregate_datasets(  # creates the partial itself (and refuses one that exists)
+            repo_ids=[f"local/{s.name}" for s in sources], aggr_repo_id=repo_id, roots=sources, aggr_root=partial
+        )
+    except FileExistsError:
+        raise DatasetBusyError(f"{partial} was created by another process: wait for it") from None
+    except BaseException as exc:
+        shutil.rmtree(partial, ignore_errors=True)
+        if isinstance(exc, ValueError):  # LeRobot's refusal of sources that differ
             raise AggregateError(f"LeRobot refused to aggregate: {exc}") from exc
+        raise
+    lock = PartialLock(partial).acquire()
+    try:
         rows = merged_episode_info(sources)
         check_against_episodes(rows, partial)
         with (partial / schema.EPISODE_INFO).open("w") as f:
@@ -62,12 +74,12 @@ def aggregate(
         write_card(
             partial, repo_id, command=command, tool="orca-lerobot aggregate-datasets", sources=list(map(str, sources))
         )
+        move_into_place(partial, out)
     except BaseException:
         shutil.rmtree(partial, ignore_errors=True)
         raise
-    if out.exists():
-        shutil.rmtree(out)
-    partial.rename(out)
+    finally:
+        lock.release()
     return out
 
 

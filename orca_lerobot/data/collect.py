@@ -6,6 +6,11 @@ student acting with the teacher labelling is a DAgger round; ``beta`` mixes them
 probability beta the labeler's action is executed).  Each finished episode (a drop or the time
 limit) is written as it ends; the dataset stores the sensor readings (noise, bias, motor error)
 and the privileged truth, so one dataset trains students of either sensor source.
+
+SIGINT and SIGTERM end the rollout after the current step and keep the complete episodes (a
+second signal does not interrupt the write); the result says ``interrupted``, and the command
+exits non-zero.  Each episode is journaled as it is written, so even a SIGKILL leaves a
+``.partial`` that ``orca-lerobot recover-partial ROOT`` turns into the dataset.
 """
 
 from __future__ import annotations
@@ -21,6 +26,8 @@ from tqdm import tqdm
 
 from orca_lerobot import hand
 from orca_lerobot.data import schema
+from orca_lerobot.data.destination import check_destination, check_partial_free
+from orca_lerobot.data.interrupt import StopSignals
 from orca_lerobot.data.writer import OrcaDatasetWriter
 from orca_lerobot.sim.batch import SimConfig
 
@@ -88,6 +95,9 @@ def collect(cfg: CollectConfig, command: str | None = None) -> dict:
     from orca_lerobot.eval.evaluate import load_policy
     from orca_lerobot.teacher.vecenv import OrcaVecEnv
 
+    inputs = [Path(p) for p in (cfg.actor, cfg.labeler) if p]
+    check_destination(Path(cfg.root), cfg.overwrite, inputs)  # before minutes of loading and rollout
+    check_partial_free(Path(cfg.root))
     torch.set_num_threads(cfg.torch_threads)
     actor = load_policy(cfg.actor)
     labeler = load_policy(cfg.labeler) if cfg.labeler else actor
@@ -100,7 +110,39 @@ def collect(cfg: CollectConfig, command: str | None = None) -> dict:
     for i in range(n):
         buffers.start(i, episode_info(env, i, cfg, started))
         started += 1
-    writer = OrcaDatasetWriter(cfg.repo_id, cfg.root, privileged=True, overwrite=cfg.overwrite)
+    with StopSignals() as stop:
+        writer, written, steps, t0 = _write(cfg, command, env, actor, labeler, buffers, mix, stop)
+    if stop.received:
+        print(f"interrupted by {stop.received}: kept the {written} complete episodes written so far", flush=True)
+    seconds = time.perf_counter() - t0
+    return {
+        "root": str(writer.root),
+        "episodes": written,
+        "frames": writer.num_frames,
+        "env_steps": steps,
+        "seconds": round(seconds, 2),
+        "frames_per_s": round(writer.num_frames / seconds, 1),
+        "interrupted": stop.received,
+    }
+
+
+def _write(cfg: CollectConfig, command, env, actor, labeler, buffers: _Episodes, mix, stop: StopSignals):
+    """Roll out until ``cfg.episodes`` are written or a stop signal arrives; finalize what is complete."""
+    from orca_lerobot.data.card import config_text
+
+    n = env.num_envs
+    started = n
+    inputs = [Path(p) for p in (cfg.actor, cfg.labeler) if p]
+    journal_info = {"tool": "orca-lerobot collect", "command": command, "config": config_text(cfg)}
+    writer = OrcaDatasetWriter(
+        cfg.repo_id,
+        cfg.root,
+        privileged=True,
+        overwrite=cfg.overwrite,
+        inputs=inputs,
+        journal=True,
+        journal_info=journal_info,
+    )
     written, steps, t0 = 0, 0, time.perf_counter()
     bar = tqdm(total=cfg.episodes, desc="collect", unit="episode", disable=not cfg.progress)
     actor.reset()
@@ -108,7 +150,7 @@ def collect(cfg: CollectConfig, command: str | None = None) -> dict:
         labeler.reset()
     groups, raw = env.get_observations(), env._obs
     try:
-        while written < cfg.episodes:
+        while written < cfg.episodes and stop.received is None:
             label = labeler.act(groups, raw)
             act = label if actor is labeler else actor.act(groups, raw)
             if cfg.beta > 0 and actor is not labeler:
@@ -133,26 +175,15 @@ def collect(cfg: CollectConfig, command: str | None = None) -> dict:
                 actor.reset(np.array([i]))
                 if labeler is not actor:
                     labeler.reset(np.array([i]))
-    except KeyboardInterrupt:
-        print(f"interrupted: keeping the {written} complete episodes written so far")
+        if written == 0:
+            raise RuntimeError("no episode was completed: nothing written")
     except BaseException:
         writer.abort()
         raise
     finally:
         bar.close()
-    if written == 0:
-        writer.abort()
-        raise RuntimeError("no episode was completed: nothing written")
-    root = writer.finalize(card_info={"tool": "orca-lerobot collect", "command": command, "config": cfg})
-    seconds = time.perf_counter() - t0
-    return {
-        "root": str(root),
-        "episodes": written,
-        "frames": writer.num_frames,
-        "env_steps": steps,
-        "seconds": round(seconds, 2),
-        "frames_per_s": round(writer.num_frames / seconds, 1),
-    }
+    writer.finalize(card_info={"tool": "orca-lerobot collect", "command": command, "config": cfg})
+    return writer, written, steps, t0
 
 
 def collect_short(

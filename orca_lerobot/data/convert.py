@@ -27,7 +27,7 @@ def to_schema(src: str | Path, out: str | Path, repo_id: str, overwrite: bool = 
     if list(ft.get("names") or []) != state_names():
         raise ValueError(f"{src}: '{STATE_KEY}' names differ from this version's ORCA robot layout")
     info = {row["episode_index"]: row for row in read_episode_info(src)}
-    writer = OrcaDatasetWriter(repo_id, out, privileged=(), overwrite=overwrite)
+    writer = OrcaDatasetWriter(repo_id, out, privileged=(), overwrite=overwrite, inputs=[src])
     try:
         for ep in np.unique(ds.data["episode_index"]):
             rows = np.flatnonzero(ds.data["episode_index"] == ep)

@@ -28,6 +28,7 @@ leaves neither the destination nor a ``.partial`` behind.
 from __future__ import annotations
 
 import struct
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,6 +37,8 @@ import numpy as np
 
 from orca_lerobot import hand
 from orca_lerobot.data import schema
+from orca_lerobot.data.bounds import ValueBounds, check_values, describe
+from orca_lerobot.messages import capped
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
 POSE_STAMPED = "geometry_msgs/msg/PoseStamped"
@@ -92,6 +95,7 @@ class McapIngestConfig:
     speed: float = 1.5  # omega* about z (rad/s, signed): observation.goal and the task string
     target: list[float] = field(default_factory=lambda: [-0.01, 0.015, 0.052308])  # p* (m), sim's for 55 mm
     episode_seconds: float | None = None  # split a bag into episodes of at most this long; None: one per bag
+    bounds: ValueBounds = field(default_factory=ValueBounds)  # finite but impossible values (data/bounds.py)
 
 
 @dataclass
@@ -226,16 +230,16 @@ def _joint_columns(
     unknown = [n for n, m in zip(names, mapped, strict=True) if m not in hand.JOINT_NAMES]
     if unknown:
         raise McapIngestError(
-            f"{where}: unknown joint names {', '.join(map(repr, unknown))} (add them to joint_name_map; "
+            f"{where}: unknown joint names {capped(unknown, quote=True)} (add them to joint_name_map; "
             f"project joints: {', '.join(hand.JOINT_NAMES)})"
         )
-    repeated = sorted({m for m in mapped if mapped.count(m) > 1})
+    repeated = sorted(m for m, n in Counter(mapped).items() if n > 1)
     if repeated:
-        raise McapIngestError(f"{where}: joints named more than once (after joint_name_map): {', '.join(repeated)}")
+        raise McapIngestError(f"{where}: joints named more than once (after joint_name_map): {capped(repeated)}")
     column = {m: i for i, m in enumerate(mapped)}
     missing = [hand.JOINT_NAMES[j] for j in required if hand.JOINT_NAMES[j] not in column]
     if missing:
-        raise McapIngestError(f"{where}: missing joint names {', '.join(missing)}")
+        raise McapIngestError(f"{where}: missing joint names {capped(missing)}")
     labels = [
         f"field position, joint {hand.JOINT_NAMES[j]} (bag name {names[column[hand.JOINT_NAMES[j]]]!r})"
         for j in required
@@ -345,7 +349,7 @@ def check_config(cfg: McapIngestConfig) -> None:
         raise McapIngestError(f"config: episode_seconds must be positive or null, got {cfg.episode_seconds}")
     wrong = sorted({v for v in cfg.joint_name_map.values() if v not in hand.JOINT_NAMES})
     if wrong:
-        raise McapIngestError(f"config: joint_name_map maps to unknown project joints {', '.join(wrong)}")
+        raise McapIngestError(f"config: joint_name_map maps to unknown project joints {capped(wrong)}")
 
 
 def _topic_roles(cfg: McapIngestConfig) -> dict[str, str]:
@@ -406,7 +410,7 @@ def read_bag(path: str | Path, cfg: McapIngestConfig) -> tuple[dict[str, Series]
     channels, raw, in_bag = _read_raw(path, list(roles))
     missing = [t for t in roles if not raw[t][0] and roles[t] != "cube_pose"]
     if missing:
-        seen = f"; the bag has {', '.join(in_bag)}" if in_bag else ""
+        seen = f"; the bag has {capped(in_bag)}" if in_bag else ""
         raise McapIngestError(f"{path}: missing topic {', '.join(missing)} (no messages){seen}")
     present = {t: r for t, r in roles.items() if raw[t][0]}
     clock = _Clock(min(raw[t][0][0] for t in present))
@@ -513,8 +517,27 @@ def read_episodes(path: str | Path, cfg: McapIngestConfig) -> list[Episode]:
         info = {**facts, "duration_s": (len(piece["action"]) - 1) / schema.FPS}
         if step < n:
             info.update(segment=k, segment_start_s=a / schema.FPS)
+        check_episode_bounds(piece, cfg.bounds, path, a)
         episodes.append(Episode(piece, schema.task_string(cfg.speed), info, privileged))
     return episodes
+
+
+def check_episode_bounds(frames: dict[str, np.ndarray], bounds: ValueBounds, path: Path, start: int) -> None:
+    """Refuse an episode too short, or with a joint outside its ROM or too fast, naming joint and frame
+    (``start``: the episode's first tick in the bag)."""
+    length = len(frames["action"])
+    if length < bounds.min_episode_frames:
+        raise McapIngestError(
+            f"{path}: episode at tick {start} has {length} frame(s), fewer than bounds.min_episode_frames "
+            f"({bounds.min_episode_frames})"
+        )
+    for key, values in frames.items():
+        found = check_values(key, values, bounds)
+        if found is not None:
+            frame, msg = describe(key, values, *found)
+            raise McapIngestError(
+                f"{path}: {key}: {msg} at tick {start + frame} ({(start + frame) / schema.FPS:.2f} s)"
+            )
 
 
 def expand_bags(bags: list[str | Path]) -> list[Path]:
@@ -540,24 +563,30 @@ def ingest_mcap(
 ) -> Path:
     """Bags to one dataset at ``out``: every bag is checked before anything is written (``command``:
     the command line, for the dataset card)."""
-    from orca_lerobot.data.writer import DatasetExistsError, OrcaDatasetWriter
+    from orca_lerobot.data.destination import check_destination, check_partial_free
+    from orca_lerobot.data.writer import OrcaDatasetWriter
 
     cfg = cfg or McapIngestConfig()
     out = Path(out)
     if not bags:
         raise McapIngestError("no bags given")
-    if out.exists() and not overwrite:
-        raise DatasetExistsError(f"{out} exists; pass overwrite=True (--overwrite) to replace it")
-    episodes = [ep for bag in expand_bags(bags) for ep in read_episodes(bag, cfg)]
+    sources = expand_bags(bags)
+    check_destination(out, overwrite, inputs=[Path(b) for b in bags])  # before reading any bag
+    check_partial_free(out)
+    episodes = [ep for bag in sources for ep in read_episodes(bag, cfg)]
     with_pose = {ep.info["source_path"] for ep in episodes if ep.privileged}
     if with_pose and len(with_pose) < len({ep.info["source_path"] for ep in episodes}):
         lacking = sorted({ep.info["source"] for ep in episodes if not ep.privileged})
         raise McapIngestError(
-            f"{', '.join(lacking)}: no messages on cube_pose topic {cfg.topics.cube_pose} while other bags have "
+            f"{capped(lacking)}: no messages on cube_pose topic {cfg.topics.cube_pose} while other bags have "
             "them; one dataset has one set of keys (set topics.cube_pose to null to drop the pose)"
         )
     writer = OrcaDatasetWriter(
-        cfg.repo_id, out, privileged=schema.OBJECT_POSE_KEYS if with_pose else (), overwrite=overwrite
+        cfg.repo_id,
+        out,
+        privileged=schema.OBJECT_POSE_KEYS if with_pose else (),
+        overwrite=overwrite,
+        inputs=[Path(b) for b in bags],
     )
     try:
         for ep in episodes:

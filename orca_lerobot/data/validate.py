@@ -11,6 +11,10 @@ Checked, each problem naming its file, key, episode and frame:
 * ``meta/episodes``: one row per episode, lengths, ``dataset_from_index``/``to_index`` and the data file
   of each episode against the data; totals against ``info.json``;
 * the sidecar ``meta/orca_episodes.jsonl`` (when present): one row per episode, in order, same lengths;
+* ``meta/stats.json`` (what training normalizes with): present, finite, each feature's mean, std, min
+  and max of its shape, and min, max and mean those of the data;
+* finite but impossible values (``orca_lerobot.data.bounds``): joint angles beyond the ROM by more
+  than a margin, velocities beyond a physical bound, episodes shorter than a minimum;
 * LeRobot itself: ``LeRobotDataset(repo_id, root=...)`` with a 10-frame window (``-9/fps .. 0``) on the
   observation keys returns (10, d) per key.  Validation never downloads nor writes: should LeRobot want
   to fetch from the Hub (its answer to local files it cannot read), the load is reported as failed.
@@ -31,8 +35,11 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from orca_lerobot.data import schema
+from orca_lerobot.data.bounds import ValueBounds, check_values, describe
 
 INFO = "meta/info.json"
+STATS = "meta/stats.json"
+STATS_FIELDS = ("mean", "std", "min", "max")
 TASKS = "meta/tasks.parquet"
 INDEX_DTYPES = {
     "timestamp": "float32",
@@ -68,9 +75,14 @@ class ValidationError(ValueError):
 
 
 def validate_dataset(
-    root: str | Path, repo_id: str | None = None, expect: str | None = None, load: bool = True
+    root: str | Path,
+    repo_id: str | None = None,
+    expect: str | None = None,
+    load: bool = True,
+    bounds: ValueBounds | None = None,
 ) -> list[Problem]:
     """Every problem found (empty: valid).  ``expect``: ``sim``, ``real`` or None (inferred from the keys)."""
+    bounds = bounds or ValueBounds()
     root = Path(root)
     if expect not in (None, "sim", "real"):
         raise ValueError(f"expect must be 'sim', 'real' or None, got {expect!r}")
@@ -87,9 +99,11 @@ def validate_dataset(
     problems += episode_problems
     if data is not None:
         problems += check_frames(data, info)
+        problems += check_bounds(data, bounds)
         problems += check_tasks(root, data)
         if episodes is not None:
             problems += check_episodes(data, episodes, info)
+    problems += check_stats(root, info, data)
     if episodes is not None:
         problems += check_sidecar(root, episodes)
     files_there = any((root / "data").rglob("*.parquet")) and (root / TASKS).is_file() and episodes is not None
@@ -300,6 +314,100 @@ def _per_episode(
     if len(episodes) > MAX_LISTED:
         out.append(Problem(data.where(rows[0]), f"{message}: and {len(episodes) - MAX_LISTED} more episodes", key))
     return out
+
+
+def check_bounds(data: Data, bounds: ValueBounds) -> list[Problem]:
+    """Finite but impossible: joints beyond the ROM margin or too fast, episodes too short."""
+    problems = []
+    ep, fi = data.columns.get("episode_index"), data.columns.get("frame_index")
+    if ep is not None:
+        ids, first, count = np.unique(ep, return_index=True, return_counts=True)
+        short = count < bounds.min_episode_frames
+        for e, n in list(zip(ids[short], count[short], strict=True))[:MAX_LISTED]:
+            problems.append(
+                Problem(
+                    "data/",
+                    f"{n} frame(s), fewer than min_episode_frames ({bounds.min_episode_frames})",
+                    episode=int(e),
+                )
+            )
+        if short.sum() > MAX_LISTED:
+            problems.append(Problem("data/", f"too short: and {int(short.sum()) - MAX_LISTED} more episodes"))
+    for key, values in data.columns.items():
+        found = check_values(key, values, bounds) if values.ndim == 2 else None
+        if found is None:
+            continue
+        bad_rows = found[0].any(axis=1)
+        for r in _first_rows_per_episode(ep, bad_rows)[:MAX_LISTED]:
+            _, msg = describe(key, values[r : r + 1], found[0][r : r + 1], found[1])
+            episode = int(ep[r]) if ep is not None else None
+            frame = int(fi[r]) if fi is not None else None
+            problems.append(Problem(data.where(r), msg, key, episode, frame))
+    return problems
+
+
+def _first_rows_per_episode(ep: np.ndarray | None, bad: np.ndarray) -> list[int]:
+    rows = np.flatnonzero(bad)
+    if ep is None or not len(rows):
+        return rows[:1].tolist()
+    _, first = np.unique(ep[rows], return_index=True)
+    return rows[np.sort(first)].tolist()
+
+
+def check_stats(root: Path, info: dict, data: Data | None) -> list[Problem]:
+    """meta/stats.json: what train-pt normalizes with; NaN there or a missing file trains a broken policy."""
+    path = root / STATS
+    if not path.is_file():
+        return [Problem(STATS, "missing: training would normalize with nothing (LeRobot writes it with the data)")]
+    try:
+        stats = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        return [Problem(STATS, f"not JSON: {exc}")]
+    if not isinstance(stats, dict):
+        return [Problem(STATS, "not a JSON object")]
+    problems = []
+    features = info.get("features") or {}
+    for key, ft in features.items():
+        if ft.get("dtype") != "float32" or key in INDEX_DTYPES:
+            continue
+        if key not in stats or not isinstance(stats[key], dict):
+            problems.append(Problem(STATS, "no statistics for this feature", key))
+            continue
+        problems += _check_feature_stats(stats[key], key, ft, data)
+    return problems
+
+
+def _check_feature_stats(st: dict, key: str, ft: dict, data: Data | None) -> list[Problem]:
+    shape = tuple(ft.get("shape") or ())
+    values = {}
+    for field in STATS_FIELDS:
+        if field not in st:
+            return [Problem(STATS, f"{field} missing", key)]
+        try:
+            v = np.asarray(st[field], dtype=np.float64)
+        except (TypeError, ValueError):
+            return [Problem(STATS, f"{field} is not numeric", key)]
+        if v.shape != shape:
+            return [Problem(STATS, f"{field} of shape {list(v.shape)}, the feature's is {list(shape)}", key)]
+        if not np.isfinite(v).all():
+            names = ft.get("names") or list(range(int(np.prod(shape))))
+            bad = [str(names[i]) for i in np.flatnonzero(~np.isfinite(v.reshape(-1)))]
+            return [Problem(STATS, f"NaN or inf in {field} ({', '.join(bad[:MAX_LISTED])})", key)]
+        values[field] = v.reshape(-1)
+    if (values["std"] < 0).any():
+        return [Problem(STATS, "negative std", key)]
+    col = data.columns.get(key) if data is not None else None
+    if col is None or not len(col):
+        return []
+    col = col.reshape(len(col), -1).astype(np.float64)
+    span = 1.0 + col.max(axis=0) - col.min(axis=0)
+    wrong = []
+    for field, got in (("min", col.min(axis=0)), ("max", col.max(axis=0)), ("mean", col.mean(axis=0))):
+        off = np.abs(values[field] - got) > 1e-3 * span
+        if off.any():
+            j = int(np.flatnonzero(off)[0])
+            wrong.append(f"{field} {values[field][j]:.6g} but the data's is {got[j]:.6g} (column {j})")
+    return [Problem(STATS, "not the data's statistics: " + "; ".join(wrong), key)] if wrong else []
 
 
 def check_tasks(root: Path, data: Data) -> list[Problem]:

@@ -11,7 +11,11 @@ pandas task lookup per frame, ``np.stack`` over rows, and per-column histogram s
 ``finalize`` (the running totals and stats are LeRobot's, updated as it updates them).
 
 A dataset is written beside its destination (``<root>.partial``) and moved into place only after
-``finalize()``: an interrupted or failed write never leaves a folder that looks complete.
+``finalize()``: an interrupted or failed write never leaves a folder that looks complete.  What may
+be replaced, the lock on the ``.partial`` and the refusal to delete an interrupted one are
+``orca_lerobot.data.destination``'s; with ``journal=True`` every episode is also saved whole in
+``<root>.partial/orca_journal/`` before LeRobot writes it, so that a write killed at any point
+(SIGKILL, a crash inside ``finalize``) is recovered by ``orca-lerobot recover-partial ROOT``.
 Whole episodes go through ``save_episode(episode_data=...)``, LeRobot's own episode-buffer path,
 so that writing costs one validation per episode instead of one per frame.
 """
@@ -19,6 +23,7 @@ so that writing costs one validation per episode instead of one per frame.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 from pathlib import Path
 
@@ -38,6 +43,19 @@ from lerobot.datasets.utils import update_chunk_file_indices
 from lerobot.utils.utils import flatten_dict
 
 from orca_lerobot.data import schema
+from orca_lerobot.data.destination import (
+    JOURNAL,
+    DatasetBusyError,
+    DatasetExistsError,
+    PartialLock,
+    check_destination,
+    check_partial_free,
+    move_into_place,
+    partial_path,
+    write_writer_info,
+)
+
+__all__ = ["DatasetExistsError", "OrcaDatasetWriter", "partial_path", "read_episode_info"]
 
 
 class StateDatasetWriter(DatasetWriter):
@@ -230,35 +248,50 @@ def _arrow_column(values) -> pa.Array:
     return pa.array(a)
 
 
-class DatasetExistsError(FileExistsError):
-    pass
-
-
-def partial_path(root: Path) -> Path:
-    return root.with_name(root.name + ".partial")
-
-
 class OrcaDatasetWriter:
-    def __init__(self, repo_id: str, root: str | Path, privileged: bool | tuple[str, ...], overwrite: bool = False):
+    def __init__(
+        self,
+        repo_id: str,
+        root: str | Path,
+        privileged: bool | tuple[str, ...],
+        overwrite: bool = False,
+        inputs: tuple[Path, ...] | list[Path] = (),
+        journal: bool = False,
+        journal_info: dict | None = None,
+        partial: Path | None = None,
+    ):
+        """``inputs``: paths the output must not touch; ``journal``: keep each episode recoverable
+        (``journal_info``: how it was made, for the recovered card); ``partial``: where to write
+        instead of ``<root>.partial`` (recovery)."""
         from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
         self.root = Path(root)
-        if self.root.exists():
-            if not overwrite:
-                raise DatasetExistsError(f"{self.root} exists; pass overwrite=True (--overwrite) to replace it")
-        self.partial = partial_path(self.root)
-        if self.partial.exists():
-            shutil.rmtree(self.partial)  # the leftovers of an interrupted write
+        check_destination(self.root, overwrite, inputs)
+        if partial is None:
+            check_partial_free(self.root)
+        elif Path(partial).exists():
+            raise DatasetExistsError(f"{partial} exists (an earlier attempt?): remove it yourself to go on")
+        self.partial = Path(partial) if partial is not None else partial_path(self.root)
         self.partial.parent.mkdir(parents=True, exist_ok=True)
         self.features = schema.features(privileged)
-        self.dataset = LeRobotDataset.create(
-            repo_id=repo_id,
-            fps=schema.FPS,
-            features=self.features,
-            root=self.partial,
-            robot_type=schema.ROBOT_TYPE,
-            use_videos=False,
-        )
+        try:
+            self.dataset = LeRobotDataset.create(
+                repo_id=repo_id,
+                fps=schema.FPS,
+                features=self.features,
+                root=self.partial,
+                robot_type=schema.ROBOT_TYPE,
+                use_videos=False,
+            )
+        except FileExistsError:  # created by another writer since the check above
+            raise DatasetBusyError(f"{self.partial} was created by another process: wait for it") from None
+        self.lock = PartialLock(self.partial).acquire()
+        self.journal = journal
+        if journal:
+            write_writer_info(
+                self.partial,
+                {"repo_id": repo_id, "privileged": privileged, "root": str(self.root), **(journal_info or {})},
+            )
         d = self.dataset
         # keep LeRobot's own (unused) writer referenced: its __del__ would finalize the shared metadata
         self._unused_writer = d.writer
@@ -293,9 +326,19 @@ class OrcaDatasetWriter:
             if not np.isfinite(v).all():
                 raise ValueError(f"{key}: NaN or inf in episode {self.num_episodes}")
             buffer[key] = v
+        if self.journal:
+            self._journal_episode({k: buffer[k] for k in self.features}, task, info or {})
         self.dataset.save_episode(episode_data=buffer)
         self.episode_info.append({"episode_index": self.num_episodes, "length": length, "task": task, **(info or {})})
         self.num_frames += length
+
+    def _journal_episode(self, frames: dict[str, np.ndarray], task: str, info: dict) -> None:
+        """The whole episode in one file, renamed into place: it is complete or absent."""
+        path = self.partial / JOURNAL / f"episode_{self.num_episodes:06d}.npz"
+        tmp = path.with_name(path.name + ".tmp")
+        with tmp.open("wb") as f:
+            np.savez(f, **frames, __task__=np.array(task), __info__=np.array(json.dumps(info, default=str)))
+        os.replace(tmp, path)
 
     def finalize(self, card_info: dict | None = None) -> Path:
         """Close the dataset, write the sidecar and, with ``card_info`` (``command``, ``config``: how it
@@ -308,9 +351,8 @@ class OrcaDatasetWriter:
             from orca_lerobot.data.card import write_card
 
             write_card(self.partial, self.dataset.repo_id, **card_info)
-        if self.root.exists():
-            shutil.rmtree(self.root)
-        self.partial.rename(self.root)
+        move_into_place(self.partial, self.root)
+        self.lock.release()
         return self.root
 
     def abort(self) -> None:
@@ -321,6 +363,7 @@ class OrcaDatasetWriter:
             self.dataset.finalize()
         finally:
             shutil.rmtree(self.partial, ignore_errors=True)
+            self.lock.release()
 
     def __enter__(self) -> OrcaDatasetWriter:
         return self

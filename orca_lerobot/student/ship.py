@@ -17,6 +17,7 @@ import math
 import shutil
 from pathlib import Path
 
+from orca_lerobot.eval.evaluate import check_finite_weights
 from orca_lerobot.teacher.ship import CUBES, eval_commands, eval_section, evaluate_cubes, summary_line
 
 PRETRAINED = Path("checkpoints") / "last" / "pretrained_model"
@@ -52,6 +53,7 @@ def ship_pt(run_dir: str | Path, out: str | Path, trials: int = 3, seconds: floa
     src = run_dir / PRETRAINED
     if not is_pt_run(run_dir):
         raise FileNotFoundError(f"{src}/config.json (type pt) not found: not a train-pt output folder")
+    check_finite_weights(src)  # weights and normalization stats, before anything is written at out
     out.mkdir(parents=True, exist_ok=True)
     for f in sorted(src.iterdir()):  # config, weights, processors (json + safetensors), train_config
         if f.is_file() and f.suffix in (".json", ".safetensors"):

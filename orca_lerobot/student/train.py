@@ -8,6 +8,12 @@ step of ``lerobot-train``), ``save_checkpoint``.  Only the data path differs: Le
 serves about 30 windows/s here, ``FastWindowDataset`` the same items at >100k/s.  The output
 folder is ``lerobot-train``'s (``checkpoints/<step>/pretrained_model``), plus TensorBoard logs
 and ``loss_curve.csv``.
+
+Before the first step the dataset is validated (``validate-dataset``'s checks but LeRobot's load,
+which the fast loader replaces), so that NaN, missing statistics, a wrong fps or shape, or a
+mistyped ``--dataset.root`` stop it with one line naming the folder, not a Hub connection error or
+a reshape error; nothing is written before.  A non-finite loss stops training at that step,
+naming the loss term, before a checkpoint of it is saved.
 """
 
 import csv
@@ -39,6 +45,43 @@ def resolve_delta_indices(policy_cfg, features: dict) -> dict[str, list[int]]:
     return out
 
 
+class TrainDataError(ValueError):
+    """The dataset train-pt was given cannot train a policy; the message names the folder."""
+
+
+class NonFiniteLossError(FloatingPointError):
+    """Training diverged: the loss (or one of its terms) is NaN or inf."""
+
+
+def check_dataset(repo_id: str, root: str | Path | None) -> None:
+    """The dataset folder exists and passes ``validate-dataset`` (without LeRobot's slow load)."""
+    from orca_lerobot.data.validate import validate_dataset
+
+    if root is None:
+        return  # a Hub dataset: LeRobot's own download and checks
+    root = Path(root)
+    if not root.is_dir():
+        raise TrainDataError(f"--dataset.root {root}: folder not found")
+    problems = validate_dataset(root, repo_id=repo_id, load=False)
+    if problems:
+        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+        raise TrainDataError(
+            f"--dataset.root {root}: not a valid dataset: {problems[0]}{more}; `orca-lerobot validate-dataset "
+            f"{root}` lists every problem"
+        )
+
+
+def check_loss(step: int, loss: float, logs: dict | None) -> None:
+    """Stop at the first non-finite loss, naming the step and the term that went first."""
+    terms = {k: float(v) for k, v in (logs or {}).items() if k.startswith("loss")}
+    bad = [k for k, v in terms.items() if not np.isfinite(v)]
+    if bad or not np.isfinite(loss):
+        raise NonFiniteLossError(
+            f"step {step}: non-finite loss {loss} (terms: {', '.join(bad) or 'loss'}; "
+            f"{', '.join(f'{k}={v:.4g}' for k, v in terms.items())}); stopped before saving this step"
+        )
+
+
 def train(cfg, torch_threads: int | None = None) -> Path:
     from accelerate import Accelerator
     from lerobot.common.train_utils import get_step_checkpoint_dir, save_checkpoint, update_last_checkpoint
@@ -62,6 +105,7 @@ def train(cfg, torch_threads: int | None = None) -> Path:
         raise NotImplementedError("train-pt does not resume; start from a checkpoint with --policy.path")
     if out.exists() and any(out.iterdir()):
         raise FileExistsError(f"{out} exists and is not empty: choose another --output_dir")
+    check_dataset(cfg.dataset.repo_id, cfg.dataset.root)
     meta = LeRobotDatasetMetadata(cfg.dataset.repo_id, root=cfg.dataset.root)
     dataset = FastWindowDataset(
         cfg.dataset.repo_id, cfg.dataset.root, resolve_delta_indices(cfg.policy, meta.features), cfg.dataset.episodes
@@ -94,6 +138,7 @@ def train(cfg, torch_threads: int | None = None) -> Path:
             tracker, logs = update_policy(
                 tracker, policy, batch, optimizer, cfg.optimizer.grad_clip_norm, accelerator, scheduler
             )
+        check_loss(step, float(tracker.loss.val), logs)
         if step % max(1, cfg.log_freq) == 0 or step == cfg.steps:
             row = {
                 "step": step,

@@ -14,7 +14,7 @@ import json
 import shutil
 from pathlib import Path
 
-from orca_lerobot.eval.evaluate import evaluate_policy
+from orca_lerobot.eval.evaluate import check_finite_weights, evaluate_policy
 from orca_lerobot.eval.harness import format_metrics, mean_pm_std
 from orca_lerobot.eval.metrics import strict_json
 
@@ -41,6 +41,7 @@ def ship(run_dir: str | Path, out: str | Path, trials: int = 3, seconds: float =
             f"neither {src}/config.json (a train-teacher run: train or resume it so that it exports) nor "
             f"{run_dir}/checkpoints/last/pretrained_model/config.json (a train-pt output folder) found"
         )
+    check_finite_weights(src)  # before anything is written at out
     out.mkdir(parents=True, exist_ok=True)
     for f in ("config.json", "model.safetensors"):
         shutil.copy2(src / f, out / f)

@@ -43,6 +43,7 @@ from lerobot.utils.errors import DeviceNotConnectedError
 from orca_lerobot import hand as H
 from orca_lerobot.command import CommandShaper
 from orca_lerobot.robots import features
+from orca_lerobot.robots.validation import check_joint_targets
 
 from .config_orca_hand import OrcaHandConfig
 
@@ -260,6 +261,7 @@ class OrcaHand(features.OrcaFeaturesMixin, Robot):
     @check_if_not_connected
     def send_action(self, action: dict[str, float]) -> dict[str, float]:
         self._require_operational()
+        check_joint_targets(action)  # "0.5", True, None: ValueError naming the joint, nothing sent
         target = features.action_to_vector(action)  # ValueError before anything is sent
         with self._lock:
             try:

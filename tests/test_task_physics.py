@@ -115,13 +115,19 @@ def test_latency_delivers_the_previous_reading():
     rng = np.random.default_rng(0)
     for _ in range(3):
         obs, *_ = late.step(np.clip(H.joint_to_action(late.applied) + rng.normal(0, 0.3, (8, 17)), -1, 1))
-        readings.append((obs["joint_pos"].copy(), late.sensor_prev["joint_pos"].copy()))
+        readings.append((obs["joint_pos"].copy(), late.history[0]["joint_pos"].copy()))
     (_, fresh1), (seen2, _) = readings[0], readings[1]
     on = late.latency > 0
     np.testing.assert_array_equal(seen2[on], fresh1[on])
     assert not np.allclose(seen2[~on], fresh1[~on])
-    with pytest.raises(ValueError, match="latency_steps"):
-        T.TaskConfig(latency_steps=2)
+    with pytest.raises(ValueError, match="latency"):
+        T.TaskConfig(latency_steps=1, latency_min=2)
+    two = _batch(num_envs=2, seed=5, task=T.TaskConfig(latency_steps=2, latency_min=2))
+    fresh = []
+    for _ in range(3):
+        obs, *_ = two.step(H.joint_to_action(two.applied))
+        fresh.append(two.history[0]["joint_pos"].copy())
+    np.testing.assert_array_equal(obs["joint_pos"], fresh[0])
 
 
 def test_a_command_can_change_once_mid_episode():

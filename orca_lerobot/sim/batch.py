@@ -132,7 +132,9 @@ class CubeRotationBatch:
         self.ramped_terms: tuple[str, ...] = ()  # which terms ramp_scale applies to
         z = np.zeros((n, hand.NUM_JOINTS))
         self.sensor = {"joint_pos": z.copy(), "joint_vel": z.copy(), "motor_pos": z.copy(), "motor_vel": z.copy()}
-        self.sensor_prev = {k: v.copy() for k, v in self.sensor.items()}
+        # the last readings, newest first, for latency: history[k] is the reading k steps old
+        depth = max(cfg.task.latency_steps, PROXY.latency_steps if cfg.world == "proxy" else 0) + 1
+        self.history = [{k: v.copy() for k, v in self.sensor.items()} for _ in range(depth)]
         self.reset_all()
 
     @property
@@ -189,8 +191,9 @@ class CubeRotationBatch:
         s["joint_pos"][ids] = np.where(hand.SENSED_MASK, self.joint_sensors.prev[ids], s["motor_pos"][ids])
         s["joint_vel"][ids] = 0.0
         s["motor_vel"][ids] = 0.0
-        for k in s:
-            self.sensor_prev[k][ids] = s[k][ids]
+        for old in self.history:
+            for k in s:
+                old[k][ids] = s[k][ids]
 
     def _draw_episode_extras(self, ids: np.ndarray) -> None:
         """Per-episode draws beyond DR: the reading latency and when (if) the command re-samples.
@@ -199,7 +202,8 @@ class CubeRotationBatch:
         task, steps = self.cfg.task, self.max_steps
         for i in ids:
             r = self.rngs[i]
-            self.latency[i] = r.integers(0, task.latency_steps + 1) if task.latency_steps > 0 else 0
+            late = task.latency_steps > 0
+            self.latency[i] = r.integers(task.latency_min, task.latency_steps + 1) if late else 0
             if self.cfg.world == "proxy":
                 self.latency[i] = PROXY.latency_steps
             p = task.command.resample_prob
@@ -313,9 +317,9 @@ class CubeRotationBatch:
         joint_pos[:, hand.WRIST_INDEX] = motor_pos[:, hand.WRIST_INDEX]
         joint_vel[:, hand.WRIST_INDEX] = motor_vel[:, hand.WRIST_INDEX]
         fresh = {"joint_pos": joint_pos, "joint_vel": joint_vel, "motor_pos": motor_pos, "motor_vel": motor_vel}
-        late = (self.latency > 0)[:, None]  # latency_steps is 0 or 1 step here: the previous reading
-        self.sensor = {k: np.where(late, self.sensor_prev[k], v) for k, v in fresh.items()}
-        self.sensor_prev = fresh
+        self.history = [fresh, *self.history[:-1]]
+        rows = np.arange(self.n)
+        self.sensor = {k: np.stack([h[k] for h in self.history])[self.latency, rows] for k in fresh}
 
     # ---------------------------------------------------------------- observations
     def observations(self) -> dict[str, np.ndarray]:

@@ -79,9 +79,10 @@ class TaskConfig:
     # Largest joint command change per control tick (rad), as the hand's CommandShaper applies it
     # (OrcaHandConfig.max_step_rad, 0.3). None: no limit, the first teacher's training task.
     max_step_rad: float | None = None
-    # The sensors' readings reach the policy 0..latency_steps control steps late, drawn per
-    # episode (the hand's USB serial and bus reads; 0: none).
+    # The sensors' readings reach the policy latency_min..latency_steps control steps late, drawn
+    # per episode (the hand's USB serial and bus reads; 0: none).
     latency_steps: int = 0
+    latency_min: int = 0
     # The cube starts on a random face with its sides within this yaw of square to the fingers, as
     # a person sets it in the hand (a random yaw put its corners up to 11 mm inside the fingers),
     # and within reset_xy_jitter (m) of p*.
@@ -124,8 +125,11 @@ class TaskConfig:
     push: PushConfig = PushConfig()
 
     def __post_init__(self):
-        if self.latency_steps not in (0, 1):
-            raise ValueError(f"task.latency_steps must be 0 or 1 (control steps), got {self.latency_steps}")
+        if not 0 <= self.latency_min <= self.latency_steps <= 4:
+            raise ValueError(
+                f"task latency must satisfy 0 <= latency_min <= latency_steps <= 4 control steps, "
+                f"got {self.latency_min}..{self.latency_steps}"
+            )
 
     @property
     def max_episode_steps(self) -> int:

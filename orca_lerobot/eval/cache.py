@@ -1,0 +1,98 @@
+"""Evaluation results on disk, keyed by what makes them: the policy's weights, the protocol cell
+(condition, world, cube, command, trials, seconds, seed) and the simulation's code.
+
+A report rerun then evaluates only what changed: new weights, a new cell, or a change to the
+physics (any file of ``orca_lerobot/sim``, the harness or the grid), which rightly invalidates
+every result. Records are small JSON (per-trial values, with the git commit and fingerprints) and
+are committed under ``reports/evals/`` so the report regenerates without retraining.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import subprocess
+from functools import cache
+from pathlib import Path
+
+from orca_lerobot.protocol import EvalProtocol
+
+ROOT = Path(__file__).resolve().parents[2]
+CACHE_DIR = ROOT / "reports" / "evals"
+CARD_FILES = {"README.md", "eval.json", "learning_curve.csv", "learning_curve.png", "throughput.json"}
+CODE = ("orca_lerobot/sim", "orca_lerobot/eval/harness.py", "orca_lerobot/command.py", "configs/eval/grid.yaml")
+
+
+def fingerprint(policy_dir: str | Path) -> str:
+    """sha256 of the policy's weights and configs (cards and plots left out), 16 hex digits."""
+    root = Path(policy_dir)
+    h = hashlib.sha256()
+    files = sorted(p for p in root.rglob("*") if p.is_file() and p.name not in CARD_FILES)
+    if not files:
+        raise FileNotFoundError(f"{root}: no policy files to fingerprint")
+    for p in files:
+        h.update(str(p.relative_to(root)).encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+@cache
+def code_fingerprint() -> str:
+    """sha256 of the simulation's and harness's source: results depend on the physics."""
+    h = hashlib.sha256()
+    for rel in CODE:
+        path = ROOT / rel
+        for p in sorted(path.rglob("*.py")) if path.is_dir() else [path]:
+            h.update(str(p.relative_to(ROOT)).encode())
+            h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def git_commit() -> str | None:
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, timeout=5)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None
+
+
+def cell_key(policy_fp: str, protocol: EvalProtocol) -> str:
+    spec = json.dumps({"policy": policy_fp, "code": code_fingerprint(), **dataclasses.asdict(protocol)}, sort_keys=True)
+    return hashlib.sha256(spec.encode()).hexdigest()[:20]
+
+
+def record_path(policy_dir: str | Path, protocol: EvalProtocol, cache_dir: Path = CACHE_DIR) -> Path:
+    name = Path(policy_dir).resolve().name
+    return (
+        cache_dir / name / f"{protocol.condition}_{protocol.world}_{cell_key(fingerprint(policy_dir), protocol)}.json"
+    )
+
+
+def load(policy_dir: str | Path, protocol: EvalProtocol, cache_dir: Path = CACHE_DIR) -> dict | None:
+    path = record_path(policy_dir, protocol, cache_dir)
+    if not path.is_file():
+        return None
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError:
+        return None  # a damaged record is re-evaluated, never trusted
+
+
+def store(policy_dir: str | Path, protocol: EvalProtocol, result: dict, cache_dir: Path = CACHE_DIR) -> dict:
+    """Write the record atomically (a killed run leaves no half-written result that looks valid);
+    returns it: the result with the protocol, fingerprints and git commit."""
+    path = record_path(policy_dir, protocol, cache_dir)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    record = {
+        **result,
+        "protocol": dataclasses.asdict(protocol),
+        "policy_fingerprint": fingerprint(policy_dir),
+        "code_fingerprint": code_fingerprint(),
+        "git_commit": git_commit(),
+    }
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(record, indent=1, allow_nan=False) + "\n")
+    os.replace(tmp, path)
+    return record

@@ -1,0 +1,39 @@
+"""One cell of the evaluation: a policy under the protocol, in a world and a grid condition,
+with 95% intervals, read from the on-disk cache when nothing that makes it has changed."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+
+from orca_lerobot.eval import cache
+from orca_lerobot.eval.conditions import resolve, sim_config
+from orca_lerobot.eval.harness import run_trials
+from orca_lerobot.eval.metrics import strict_json
+from orca_lerobot.eval.stats import bootstrap_ci
+from orca_lerobot.protocol import EvalProtocol
+
+METRICS = ("rpm", "ra", "dfsr", "dc", "omega_z")
+
+
+def evaluate_cell(
+    policy_dir: str | Path,
+    protocol: EvalProtocol = EvalProtocol(),
+    use_cache: bool = True,
+    cache_dir: Path = cache.CACHE_DIR,
+    progress: bool = False,
+) -> dict:
+    """Per-trial metrics, mean and std, and ``ci95`` (bootstrap over trials) for each metric."""
+    if use_cache and (hit := cache.load(policy_dir, protocol, cache_dir)) is not None:
+        return hit
+    from orca_lerobot.eval.evaluate import load_policy
+
+    torch.set_num_threads(1)  # batch-of-trials inference: one thread, the physics has the rest
+    policy = load_policy(policy_dir)
+    result = run_trials(policy, sim_config(protocol), progress=progress, name=str(policy_dir))
+    result["ci95"] = {k: bootstrap_ci(result["per_trial"][k]).to_json() for k in METRICS}
+    p = resolve(protocol)
+    result["cell"] = {"cube_mm": p.cube_size_mm, "speed": p.speed, "direction": p.direction}
+    result = strict_json(result)
+    return cache.store(policy_dir, protocol, result, cache_dir) if use_cache else result

@@ -15,11 +15,12 @@ from orca_lerobot.eval.stats import bootstrap_ci
 from orca_lerobot.protocol import EvalProtocol
 
 METRICS = ("rpm", "ra", "dfsr", "dc", "omega_z")
+NOMINAL = EvalProtocol()
 
 
 def evaluate_cell(
     policy_dir: str | Path,
-    protocol: EvalProtocol = EvalProtocol(),
+    protocol: EvalProtocol = NOMINAL,
     use_cache: bool = True,
     cache_dir: Path = cache.CACHE_DIR,
     progress: bool = False,

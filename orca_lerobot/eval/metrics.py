@@ -10,10 +10,12 @@ Definitions (exact, for N envs stepped at the control rate):
   symmetry) from the last counted point, in either direction; four are one complete rotation.
 * RA  = quarter turns in the commanded direction / all quarter turns (NaN if there were none).
 * DC  = drops during the trial.  A drop re-places the cube, and the turn in progress is lost.
-* DFSR = completed rotation attempts / all attempts, where an attempt is one complete rotation
-  (2 pi, either direction) and each drop ends one attempt unfinished:
-  DFSR = R / (R + DC) with R = complete rotations; NaN (n/a) when R + DC = 0: a cube that never
-  moves never drops, and must not score 100%.  Means over trials skip the n/a trials.
+* DFSR = successful rotation attempts / all attempts, where an attempt is one complete rotation
+  (2 pi, either direction) and each drop ends one attempt unfinished; a success is a complete
+  rotation in the commanded direction: DFSR = R+ / (R + DC) with R+ the commanded-way rotations
+  and R all of them, so a cube turned the wrong way scores 0%, not 100%. NaN (n/a) when
+  R + DC = 0: a cube that never moves never drops, and must not score 100%.  Means over trials
+  skip the n/a trials.
 * omega_z = net yaw in the commanded direction / seconds: the cube's mean angular velocity about
   z in rad/s, positive when it turns the commanded way.
 """
@@ -67,7 +69,8 @@ class RotationMetrics:
             rpm = np.where(minutes > 0, np.maximum(self.progress, 0.0) / (2 * np.pi) / minutes, 0.0)
             ra = np.where(total > 0, 100.0 * self.correct / total, np.nan)
             attempts = np.floor(rotations) + self.drops
-            dfsr = np.where(attempts > 0, 100.0 * np.floor(rotations) / attempts, np.nan)
+            successes = np.minimum(np.floor(self.correct / 4.0), np.floor(rotations))
+            dfsr = np.where(attempts > 0, 100.0 * successes / attempts, np.nan)
             omega_z = np.where(minutes > 0, self.progress / (minutes * 60.0), 0.0)
         return {"rpm": rpm, "ra": ra, "dfsr": dfsr, "dc": self.drops.astype(float), "omega_z": omega_z}
 

@@ -1,0 +1,54 @@
+"""What the metrics say about a policy that does nothing, or turns the cube the wrong way: it must
+not score well."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orca_lerobot import hand
+from orca_lerobot.eval.harness import run_trials, trial_sim_config
+from orca_lerobot.teacher.policy import RslRlPolicy
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+class HoldStill:
+    """Holds the pre-grasp: the cube never turns and never falls."""
+
+    actor = "teacher"
+
+    def __init__(self, pose: np.ndarray):
+        self.pose = hand.joint_to_action(pose)
+
+    def reset(self, ids=None) -> None:
+        """Stateless."""
+
+    def act(self, groups, raw) -> np.ndarray:
+        return np.tile(self.pose, (len(raw["goal"]), 1))
+
+
+def test_a_policy_that_does_nothing_scores_nothing():
+    cfg = trial_sim_config(55, 3, 10.0, 999, 1.5, nthread=1)
+    from orca_lerobot.sim.task import TaskConfig
+
+    r = run_trials(HoldStill(TaskConfig().home_pose()), cfg)
+    assert abs(r["rpm"]["mean"]) < 0.3 and abs(r["omega_z"]["mean"]) < 0.05
+    assert all(v is None or v != v for v in r["per_trial"]["dfsr"])  # n/a: no rotation, no drop
+    assert r["dc"]["mean"] == 0
+
+
+def _plus_z_specialist() -> Path:
+    teacher = ROOT / "policies" / "teacher"
+    return teacher / "pos" if (teacher / "pos").is_dir() else teacher
+
+
+@pytest.mark.skipif(not (ROOT / "policies" / "teacher").is_dir(), reason="needs the shipped teacher")
+def test_turning_the_wrong_way_scores_nothing():
+    policy = RslRlPolicy.from_dir(_plus_z_specialist())
+    right = run_trials(policy, trial_sim_config(55, 3, 10.0, 999, 1.5, nthread=1))
+    wrong = run_trials(policy, trial_sim_config(55, 3, 10.0, 999, -1.5, nthread=1))
+    assert right["rpm"]["mean"] > 3 and right["omega_z"]["mean"] > 0.3
+    assert wrong["rpm"]["mean"] == 0 and wrong["omega_z"]["mean"] < -0.1  # RPM floored, omega_z signed
+    assert wrong["ra"]["mean"] < 50
+    assert all(v is None or v != v or v < 50 for v in wrong["per_trial"]["dfsr"])  # not a success

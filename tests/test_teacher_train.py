@@ -11,6 +11,8 @@ from pathlib import Path
 
 import torch
 
+from orca_lerobot.teacher.checkpoint import CHECKPOINT, load_checkpoint
+
 CLI = str(Path(sys.executable).parent / "orca-lerobot")
 TINY = [
     "--sim.num_envs=8",
@@ -39,12 +41,12 @@ def test_sigkill_then_resume_loses_at_most_one_checkpoint_interval(tmp_path):
             env=env,
         )
     deadline = time.time() + 240
-    while (len(iterations(log)) < 4 or not (run / "checkpoint.pt").exists()) and time.time() < deadline:
+    while (len(iterations(log)) < 4 or not (run / CHECKPOINT).exists()) and time.time() < deadline:
         time.sleep(0.2)
     os.kill(p.pid, signal.SIGKILL)
     p.wait()
     done = max(iterations(log))
-    saved = torch.load(run / "checkpoint.pt", weights_only=False)["iter"]
+    saved = load_checkpoint(run / CHECKPOINT)["iter"]
     assert saved >= done - 1, (saved, done)  # at most one interval (here: one iteration) lost
     r = subprocess.run(
         [CLI, "train-teacher", f"--run_dir={run}", f"--max_iterations={saved + 3}", "--resume", *TINY],
@@ -54,9 +56,9 @@ def test_sigkill_then_resume_loses_at_most_one_checkpoint_interval(tmp_path):
         timeout=240,
     )
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
-    assert f"resumed {run / 'checkpoint.pt'} at iteration {saved + 1}" in r.stdout
+    assert f"resumed {run / CHECKPOINT} at iteration {saved + 1}" in r.stdout
     assert re.findall(r"\] it (\d+) \|", r.stdout)[0] == str(saved + 1)
-    assert torch.load(run / "checkpoint.pt", weights_only=False)["iter"] == saved + 2
+    assert load_checkpoint(run / CHECKPOINT)["iter"] == saved + 2
     cfg = json.loads((run / "policy" / "config.json").read_text())
     assert cfg["type"] == "orca_rsl_rl_mlp" and cfg["iteration"] == saved + 2  # the last completed iteration
     # shipping: weights, config, curve and a card with the measured numbers and their commands
@@ -119,7 +121,7 @@ def test_sigterm_saves_a_checkpoint_of_the_last_iteration(tmp_path):
     p.send_signal(signal.SIGTERM)
     assert p.wait(timeout=120) == 0
     assert "interrupted: checkpoint saved" in log.read_text()
-    saved = torch.load(run / "checkpoint.pt", weights_only=False)["iter"]
+    saved = load_checkpoint(run / CHECKPOINT)["iter"]
     assert saved >= max(iterations(log)) - 1 and (run / "policy" / "model.safetensors").exists()
 
 

@@ -13,7 +13,6 @@ import csv
 import dataclasses
 import io
 import json
-import os
 import signal
 import time
 from pathlib import Path
@@ -25,11 +24,11 @@ from rsl_rl.runners import OnPolicyRunner
 from orca_lerobot.eval.harness import format_metrics, run_trials, trial_sim_config
 from orca_lerobot.sim.task import REWARD_TERMS
 from orca_lerobot.teacher.action_space import ActionMap
+from orca_lerobot.teacher.checkpoint import CHECKPOINT, find_checkpoint, load_checkpoint, save_checkpoint
 from orca_lerobot.teacher.config import TrainConfig
 from orca_lerobot.teacher.policy import RslRlPolicy, actor_model_cfg, export_policy
 from orca_lerobot.teacher.vecenv import ACTOR_GROUPS, OrcaVecEnv
 
-CHECKPOINT = "checkpoint.pt"
 CURVE = "learning_curve.csv"
 CURVE_FIELDS = (
     "iteration",
@@ -222,17 +221,15 @@ class TeacherRunner(OnPolicyRunner):
             "camera_rng": self.env.camera.rng.bit_generator.state,
             "config": json.dumps(dataclasses.asdict(self.train_cfg), default=str),
         }
-        final = self.run_dir / CHECKPOINT
-        tmp = final.with_suffix(".tmp")
-        torch.save(state, tmp)
-        os.replace(tmp, final)
+        save_checkpoint(state, self.run_dir / CHECKPOINT)  # safetensors + JSON: loading runs no code
         self.last_save = time.time()
 
-    def resume(self) -> bool:
-        path = self.run_dir / CHECKPOINT
-        if not path.exists():
-            return False
-        state = torch.load(path, weights_only=False, map_location="cpu")
+    def resume(self) -> Path | None:
+        """Restore the run's checkpoint (either format, neither runs code); its path, or None."""
+        path = find_checkpoint(self.run_dir)
+        if path is None:
+            return None
+        state = load_checkpoint(path)
         self.alg.load(state, None, strict=True)
         self.current_learning_iteration = state["iter"] + 1
         ramp = self.train_cfg.ramp_iterations
@@ -245,7 +242,7 @@ class TeacherRunner(OnPolicyRunner):
             r.bit_generator.state = s
         self.env.camera.rng.bit_generator.state = info["camera_rng"]
         self.env.sim.reset_all()
-        return True
+        return path
 
 
 def upgrade_curve_columns(path: Path) -> None:
@@ -292,10 +289,11 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     env = OrcaVecEnv(cfg.sim, actor=cfg.actor, action_map=action_map)
     runner = TeacherRunner(env, cfg)
     run_dir = runner.run_dir
-    if resume and runner.resume():
-        print(f"resumed {run_dir / CHECKPOINT} at iteration {runner.current_learning_iteration}", flush=True)
-    elif (run_dir / CHECKPOINT).exists():
-        raise FileExistsError(f"{run_dir / CHECKPOINT} exists: pass --resume, or choose another run_dir")
+    resumed = runner.resume() if resume else None
+    if resumed is not None:
+        print(f"resumed {resumed} at iteration {runner.current_learning_iteration}", flush=True)
+    elif (existing := find_checkpoint(run_dir)) is not None:
+        raise FileExistsError(f"{existing} exists: pass --resume, or choose another run_dir")
     env_only = measure_env_only(env)
     (run_dir / "throughput.json").write_text(json.dumps({"env_only_steps_per_s": round(env_only)}) + "\n")
     print(f"env-only throughput: {env_only:.0f} env steps/s (random actions, no learning)", flush=True)

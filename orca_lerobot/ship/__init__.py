@@ -1,0 +1,1 @@
+"""Shipping: trained runs into ``policies/<name>`` folders with their measured model cards."""

@@ -1,0 +1,136 @@
+"""``orca-lerobot ship-policy --run POS_RUN --run NEG_RUN --out policies/teacher``: the general
+teacher as a pair of direction specialists (teacher.policy.DirectionPairPolicy), with its card.
+
+The card holds only measured numbers: each cell of the teacher issue's targets under the
+evaluation protocol (32 trials x 60 s, seeds never trained on, 95% bootstrap intervals), both
+learning curves in one figure, and the commands that made each number.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+from pathlib import Path
+
+from orca_lerobot.eval.cache import CACHE_DIR
+from orca_lerobot.eval.cell import evaluate_cell
+from orca_lerobot.eval.evaluate import check_finite_weights
+from orca_lerobot.protocol import EvalProtocol
+from orca_lerobot.teacher.policy import PAIR_MEMBERS, export_pair
+
+# The targets' cells: each cube size in both directions at 1.5 rad/s, and command tracking at 55 mm.
+TARGET_CELLS = [(cube, 1.5, d) for cube in (45, 55, 65) for d in ("+z", "-z")]
+TRACKING_CELLS = [(55, speed, d) for speed in (0.5, 1.0) for d in ("+z", "-z")]
+
+
+def run_direction(run_dir: Path) -> str:
+    """``pos`` or ``neg``: the sign a train-teacher run was trained on (its exported config)."""
+    cfg = json.loads((run_dir / "policy" / "config.json").read_text())
+    command = cfg["train_config"]["sim"]["task"]["command"]
+    if command.get("random_sign"):
+        raise ValueError(f"{run_dir}: trained with a random sign; a direction pair needs one run per sign")
+    return "pos" if int(command.get("direction", 1)) > 0 else "neg"
+
+
+PROTOCOL = EvalProtocol()
+
+
+def ship_pair(
+    runs: list[str | Path], out: str | Path, protocol: EvalProtocol = PROTOCOL, cache_dir: Path = CACHE_DIR
+) -> Path:
+    runs = [Path(r) for r in runs]
+    by_sign = {run_direction(r): r for r in runs}
+    if set(by_sign) != set(PAIR_MEMBERS):
+        raise ValueError(f"--run: need one +z and one -z train-teacher run, got {[str(r) for r in runs]}")
+    for r in runs:
+        check_finite_weights(r / "policy")  # before anything is written at out
+    out = Path(out)
+    meta = {"runs": {k: str(v) for k, v in by_sign.items()}}
+    export_pair(by_sign["pos"] / "policy", by_sign["neg"] / "policy", out, meta)
+    for sign, run in by_sign.items():
+        for f in ("learning_curve.csv", "throughput.json"):
+            if (run / f).exists():
+                (out / sign / f).write_bytes((run / f).read_bytes())
+    plot_curves({s: out / s / "learning_curve.csv" for s in by_sign}, out / "learning_curve.png")
+    cells = {}
+    for cube, speed, d in TARGET_CELLS + TRACKING_CELLS:
+        p = dataclasses.replace(protocol, cube_size_mm=float(cube), speed=speed, direction=d)
+        cells[f"{cube}mm_{d}_{speed:g}"] = evaluate_cell(out, p, progress=True, cache_dir=cache_dir)
+    (out / "eval.json").write_text(json.dumps(cells, indent=1, allow_nan=False) + "\n")
+    (out / "README.md").write_text(card(out, by_sign, cells, protocol))
+    return out
+
+
+def plot_curves(curves: dict[str, Path], png: Path) -> Path:
+    """Each specialist's evaluation RPM in its own direction (55, 45, 65 mm) and drops, by wall time."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.6))
+    for sign, path in curves.items():
+        if not path.exists():
+            continue
+        rows = [r for r in csv.DictReader(path.open()) if r.get("eval_rpm")]
+        t = [float(r["wall_minutes"]) for r in rows]
+        own = "eval_rpm" if sign == "pos" else "eval_rpm_neg"
+        for col, style in ((own, "-"), ("eval_rpm_45", ":"), ("eval_rpm_65", "--")):
+            ys = [(float(r[col]) if r.get(col) else float("nan")) for r in rows]
+            a.plot(t, ys, style, label=f"{'+z' if sign == 'pos' else '-z'} {col.removeprefix('eval_rpm') or '55'}")
+        dc = "eval_dc" if sign == "pos" else "eval_dc_neg"
+        b.plot(t, [(float(r[dc]) if r.get(dc) else float("nan")) for r in rows], label=f"{sign} 55 mm")
+    a.set_xlabel("wall minutes (one CPU core each)")
+    a.set_ylabel("eval RPM, own direction (8 x 20 s)")
+    a.legend(fontsize=7)
+    b.set_xlabel("wall minutes")
+    b.set_ylabel("eval drops per 20 s trial")
+    b.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    return png
+
+
+def _cell(r: dict, key: str, digits: int = 2) -> str:
+    ci = r["ci95"][key]
+    return "n/a" if ci["mean"] is None else f"{ci['mean']:.{digits}f} [{ci['lo']:.{digits}f}, {ci['hi']:.{digits}f}]"
+
+
+def card(out: Path, runs: dict[str, Path], cells: dict, protocol: EvalProtocol) -> str:
+    lines = [
+        "# Teacher (privileged PPO): a pair of direction specialists, ORCA v1 cube rotation about z (MuJoCo)",
+        "",
+        "Two rsl_rl PPO actors with the paper's 81-D privileged observation, one per command sign "
+        f"(`pos`: {runs['pos']}, `neg`: {runs['neg']}); each env's action comes from the specialist of "
+        "its command's sign (`orca_rsl_rl_pair`). Training: cubes 45-65 mm drawn per env, commands "
+        "0.5-1.5 rad/s, domain randomization, the hand's command path (EMA, 0.3 rad/tick), 0-1 step "
+        "latency, random pushes (configs/teacher.yaml, configs/teacher_neg.yaml).",
+        "",
+        "![learning curves](learning_curve.png)",
+        "",
+        f"## Evaluation (simulation, training world; deterministic actions, {protocol.trials} trials x "
+        f"{protocol.seconds:g} s per cell, seeds {protocol.seed}+, DR and sensor models on; "
+        "mean [95% bootstrap interval])",
+        "",
+        "| cube | command (rad/s) | RPM | omega_z (rad/s) | RA (%) | DFSR (%) | DC per trial |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, r in cells.items():
+        cube, d, speed = name.split("_")
+        lines.append(
+            f"| {cube} | {d[0]}{speed} | {_cell(r, 'rpm')} | {_cell(r, 'omega_z', 3)} | {_cell(r, 'ra', 1)} | "
+            f"{_cell(r, 'dfsr', 1)} | {_cell(r, 'dc')} |"
+        )
+    lines += [
+        "",
+        "Each row: `orca-lerobot evaluate --policy "
+        f"{out} --cube C --speed S --direction D --trials {protocol.trials} --seconds {protocol.seconds:g} "
+        f"--seed {protocol.seed} --json F` (cached in reports/evals/).",
+        "",
+        "Continue training: `orca-lerobot train-teacher --config configs/teacher.yaml --resume` and "
+        "`orca-lerobot train-teacher --config configs/teacher_neg.yaml --resume`, then ship again.",
+        "",
+    ]
+    return "\n".join(lines)

@@ -1,0 +1,41 @@
+"""Shipping the teacher pair: two train-teacher runs, one per sign, into one evaluated folder."""
+
+import json
+
+import pytest
+
+from orca_lerobot.eval.evaluate import load_policy
+from orca_lerobot.protocol import EvalProtocol
+from orca_lerobot.ship.pair import TARGET_CELLS, TRACKING_CELLS, ship_pair
+from orca_lerobot.teacher.policy import DirectionPairPolicy, export_random_actor
+
+
+def _run(root, name: str, direction: int, seed: int):
+    run = root / name
+    export_random_actor(run / "policy", seed=seed)
+    cfg = json.loads((run / "policy" / "config.json").read_text())
+    cfg["train_config"] = {"sim": {"task": {"command": {"random_sign": False, "direction": direction}}}}
+    (run / "policy" / "config.json").write_text(json.dumps(cfg))
+    (run / "learning_curve.csv").write_text(
+        "iteration,wall_minutes,env_steps,eval_rpm,eval_rpm_neg,eval_rpm_45,eval_rpm_65,eval_dc,eval_dc_neg\n"
+        "0,0.1,100,0.1,0.0,0.0,0.0,0,0\n50,2.0,5000,3.0,1.0,2.0,1.0,0.1,0.2\n"
+    )
+    return run
+
+
+def test_two_runs_become_one_evaluated_pair(tmp_path):
+    pos, neg = _run(tmp_path, "pos_run", 1, 1), _run(tmp_path, "neg_run", -1, 2)
+    out = ship_pair([neg, pos], tmp_path / "teacher", EvalProtocol(trials=1, seconds=0.5), tmp_path / "evals")
+    assert isinstance(load_policy(out), DirectionPairPolicy)
+    cells = json.loads((out / "eval.json").read_text())
+    assert len(cells) == len(TARGET_CELLS) + len(TRACKING_CELLS)
+    assert cells["55mm_-z_1.5"]["cell"]["direction"] == "-z"
+    card = (out / "README.md").read_text()
+    assert "| 65mm | -1.5 |" in card and (out / "learning_curve.png").stat().st_size > 1000
+
+
+def test_two_runs_of_one_sign_are_refused(tmp_path):
+    a, b = _run(tmp_path, "a", 1, 1), _run(tmp_path, "b", 1, 2)
+    with pytest.raises(ValueError, match="one \\+z and one -z"):
+        ship_pair([a, b], tmp_path / "teacher", EvalProtocol(trials=1, seconds=0.5), tmp_path / "evals")
+    assert not (tmp_path / "teacher").exists()

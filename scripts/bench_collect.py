@@ -35,10 +35,9 @@ def sim_config(envs: int, nthread: int, seed: int):
 
 def bench_rollout(policy: Path, envs: int, nthread: int, frames: int, seed: int) -> dict:
     """collect()'s loop minus the writer: act, gather the frame, step."""
-    from orca_lerobot import hand
-    from orca_lerobot.data import schema
-    from orca_lerobot.eval.evaluate import load_policy
-    from orca_lerobot.teacher.vecenv import OrcaVecEnv
+    from orca_lerobot import hand, schema
+    from orca_lerobot.rollout.load import load_policy
+    from orca_lerobot.rollout.vecenv import OrcaVecEnv
 
     actor = load_policy(policy)
     env = OrcaVecEnv(sim_config(envs, nthread, seed), actor=actor.actor)
@@ -59,8 +58,8 @@ def bench_collect(policy: Path, envs: int, nthread: int, frames: int, seed: int,
     """collect() end to end, about ``frames`` frames: a whole number of episodes per env, since the envs
     that are mid-episode when the last episode ends are not written (asking for fewer episodes than
     envs would measure that, not writing)."""
-    from orca_lerobot.data import schema
-    from orca_lerobot.data.collect import CollectConfig, collect
+    from orca_lerobot import schema
+    from orca_lerobot.rollout.collect import CollectConfig, collect
 
     sim = sim_config(envs, nthread, seed)
     episode_frames = int(round(sim.task.episode_seconds * schema.FPS))

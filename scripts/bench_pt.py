@@ -29,7 +29,7 @@ def percentiles(ts: list[float]) -> dict[str, float]:
 
 
 def tiny_dataset(root: Path) -> Path:
-    from orca_lerobot.data.collect import collect_short
+    from orca_lerobot.rollout.collect import collect_short
     from orca_lerobot.teacher.policy import export_random_actor
 
     actor = export_random_actor(root / "actor", note="random init, for benchmarking")

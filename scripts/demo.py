@@ -45,7 +45,7 @@ def tiny(cfg: DemoConfig) -> DemoConfig:
 
 
 def collect_dataset(cfg: DemoConfig) -> dict:
-    from orca_lerobot.data.collect import collect_short
+    from orca_lerobot.rollout.collect import collect_short
 
     return collect_short(
         cfg.teacher,
@@ -91,6 +91,7 @@ def train_student(cfg: DemoConfig) -> tuple[Path, str]:
 
 def evaluate_all(cfg: DemoConfig, student: Path) -> dict[str, dict]:
     from orca_lerobot.eval.evaluate import evaluate_policy
+    from orca_lerobot.protocol import EvalProtocol
 
     rows = {"PT-Joint (this demo)": student, "Teacher (privileged)": cfg.teacher, "Proprio-PPO": cfg.baseline}
     out = {}
@@ -99,13 +100,7 @@ def evaluate_all(cfg: DemoConfig, student: Path) -> dict[str, dict]:
             out[name] = None
             continue
         out[name] = evaluate_policy(
-            path,
-            cube_size_mm=55,
-            trials=cfg.trials,
-            seconds=cfg.trial_seconds,
-            seed=cfg.seed + 1000,
-            speed=1.5,
-            progress=True,
+            path, EvalProtocol(trials=cfg.trials, seconds=cfg.trial_seconds, seed=cfg.seed + 1000), progress=True
         )
     return out
 
@@ -140,7 +135,7 @@ def plot(results: dict[str, dict], curve: Path, png: Path) -> None:
 
 
 def report(cfg: DemoConfig, data: dict, origin: str, results: dict, seconds: dict) -> Path:
-    from orca_lerobot.eval.harness import mean_pm_std
+    from orca_lerobot.rollout.trials import mean_pm_std
 
     def cell(r: dict | None, k: str) -> str:
         return "not shipped" if r is None else mean_pm_std(r, k)
@@ -177,7 +172,7 @@ def run(cfg: DemoConfig) -> Path:
     t = time.perf_counter()
     results = evaluate_all(cfg, student)
     seconds["evaluate"] = time.perf_counter() - t
-    from orca_lerobot.eval.metrics import strict_json
+    from orca_lerobot.sim.metrics import strict_json
 
     (cfg.out / "results.json").write_text(json.dumps(strict_json(results), indent=2, allow_nan=False) + "\n")
     plot(results, cfg.out / "pt_joint" / "loss_curve.csv", cfg.out / "demo.png")

@@ -98,7 +98,7 @@ def random_ppo(actor: str, out: Path, seed: int) -> Path:
 
 
 def quick_dataset(teacher: Path, root: Path, seed: int) -> str:
-    from orca_lerobot.data.collect import collect_short
+    from orca_lerobot.rollout.collect import collect_short
 
     return collect_short(teacher, root, "local/quick_report", episodes=4, episode_seconds=2.0, num_envs=4, seed=seed)[
         "root"

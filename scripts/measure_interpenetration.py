@@ -19,10 +19,10 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from orca_lerobot.eval.evaluate import load_policy
-from orca_lerobot.eval.harness import trial_sim_config
+from orca_lerobot.rollout.load import load_policy
+from orca_lerobot.rollout.trials import trial_sim_config
+from orca_lerobot.rollout.vecenv import OrcaVecEnv
 from orca_lerobot.sim.interpenetration import checked_pairs, deepest_overlap
-from orca_lerobot.teacher.vecenv import OrcaVecEnv
 
 
 def measure(policy_dir: str, trials: int, seconds: float, seed: int, cube: float, speed: float, contacts: bool) -> dict:

@@ -182,8 +182,8 @@ def summary_table(rows: dict[str, dict]) -> str:
 def main(argv: list[str] | None = None) -> int:
     from tqdm import tqdm
 
-    from orca_lerobot.student.ship import shipped_summary
-    from orca_lerobot.teacher.ship import ship
+    from orca_lerobot.ship.pt import shipped_summary
+    from orca_lerobot.ship.run import ship
 
     args, extra = parse(argv)
     check_dataset(args.dataset_root)

@@ -18,7 +18,7 @@ def random_teacher(tmp_path_factory):
 @pytest.fixture(scope="session")
 def tiny_dataset(tmp_path_factory, random_teacher):
     """24 short simulated episodes (4 s) of the shared schema, privileged keys included."""
-    from orca_lerobot.data.collect import collect_short
+    from orca_lerobot.rollout.collect import collect_short
 
     root = tmp_path_factory.mktemp("data") / "tiny"
     return collect_short(random_teacher, root, "local/tiny", episodes=24, episode_seconds=4.0, num_envs=12, seed=11)

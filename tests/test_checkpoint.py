@@ -20,11 +20,11 @@ from orca_lerobot.teacher.checkpoint import (
 
 
 def tiny_runner(run_dir):
+    from orca_lerobot.rollout.action_space import ActionMap
+    from orca_lerobot.rollout.vecenv import OrcaVecEnv
     from orca_lerobot.sim.batch import SimConfig
-    from orca_lerobot.teacher.action_space import ActionMap
     from orca_lerobot.teacher.config import PPOConfig, TrainConfig
     from orca_lerobot.teacher.train import TeacherRunner
-    from orca_lerobot.teacher.vecenv import OrcaVecEnv
 
     ppo = dataclasses.replace(PPOConfig(), num_steps_per_env=4, actor_hidden_dims=[16], critic_hidden_dims=[16])
     cfg = TrainConfig(

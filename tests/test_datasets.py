@@ -14,8 +14,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from orca_lerobot import cli
-from orca_lerobot.data import schema
+from orca_lerobot import cli, schema
 from orca_lerobot.data.validate import validate_dataset
 from orca_lerobot.data.writer import OrcaDatasetWriter, partial_path, read_episode_info
 
@@ -238,11 +237,11 @@ def dagger_round(tmp_path_factory, random_teacher):
     """A small DAgger-style round: a second random policy acts, the teacher labels, beta = 0.5."""
     import torch
 
-    from orca_lerobot.data.collect import CollectConfig, collect
+    from orca_lerobot.rollout.collect import CollectConfig, collect
+    from orca_lerobot.rollout.rsl_rl_policy import actor_model_cfg, build_actor, export_policy
     from orca_lerobot.sim.batch import SimConfig
     from orca_lerobot.sim.task import TaskConfig
     from orca_lerobot.teacher.config import PPOConfig
-    from orca_lerobot.teacher.policy import actor_model_cfg, build_actor, export_policy
 
     torch.manual_seed(1)
     p = PPOConfig()
@@ -326,7 +325,7 @@ def test_recipes_parse_as_collect_configs(recipe):
     import draccus
     import yaml
 
-    from orca_lerobot.data.collect import CollectConfig
+    from orca_lerobot.rollout.collect import CollectConfig
 
     cfg = draccus.parse(config_class=CollectConfig, config_path=str(recipe), args=[])
     fields = {f.name for f in dataclasses.fields(CollectConfig)}

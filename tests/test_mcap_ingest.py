@@ -10,9 +10,8 @@ import numpy as np
 import pytest
 from mcap_ros2.writer import Writer
 
-from orca_lerobot import hand
+from orca_lerobot import hand, schema
 from orca_lerobot.data import mcap_ingest as M
-from orca_lerobot.data import schema
 from orca_lerobot.data.writer import OrcaDatasetWriter, partial_path
 
 REPO = Path(__file__).resolve().parents[1]

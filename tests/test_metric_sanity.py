@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from orca_lerobot import hand
-from orca_lerobot.eval.harness import run_trials, trial_sim_config
-from orca_lerobot.teacher.policy import RslRlPolicy
+from orca_lerobot.rollout.rsl_rl_policy import RslRlPolicy
+from orca_lerobot.rollout.trials import run_trials, trial_sim_config
 
 ROOT = Path(__file__).resolve().parents[1]
 

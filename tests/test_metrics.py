@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from orca_lerobot.eval.metrics import RotationMetrics
+from orca_lerobot.sim.metrics import RotationMetrics
 
 DT = 0.05
 
@@ -67,7 +67,7 @@ def test_omega_z_is_the_mean_yaw_rate_signed_by_the_command():
 
 
 def test_dfsr_mean_skips_trials_without_rotation_or_drop():
-    from orca_lerobot.eval.metrics import mean_std
+    from orca_lerobot.sim.metrics import mean_std
 
     assert mean_std(np.array([np.nan, 50.0, 100.0])) == (75.0, 25.0)
 
@@ -75,7 +75,7 @@ def test_dfsr_mean_skips_trials_without_rotation_or_drop():
 def test_strict_json_has_no_bare_nan():
     import json
 
-    from orca_lerobot.eval.metrics import strict_json
+    from orca_lerobot.sim.metrics import strict_json
 
     text = json.dumps(strict_json({"a": float("nan"), "b": [np.float32(1.5), np.inf], "c": np.arange(2)}))
     assert json.loads(text) == {"a": None, "b": [1.5, None], "c": [0, 1]}

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orca_lerobot.data import schema
+from orca_lerobot import schema
 from orca_lerobot.data.writer import DatasetExistsError, OrcaDatasetWriter, partial_path
 
 
@@ -88,7 +88,7 @@ def test_ingest_mcap_overwrite_of_a_user_folder_is_refused(tmp_path):
 
 
 def test_collect_overwrite_of_a_user_folder_is_refused(tmp_path, random_teacher):
-    from orca_lerobot.data.collect import CollectConfig, collect
+    from orca_lerobot.rollout.collect import CollectConfig, collect
 
     folder = user_folder(tmp_path / "mine")
     with pytest.raises(DatasetExistsError, match=str(folder)):
@@ -118,8 +118,8 @@ def test_an_interrupted_partial_is_never_deleted_and_names_the_recovery(tmp_path
 
 
 def test_a_second_writer_at_the_same_root_is_refused_and_the_first_finishes(tmp_path, random_teacher):
-    from orca_lerobot.data.collect import CollectConfig, collect
     from orca_lerobot.data.destination import DatasetBusyError
+    from orca_lerobot.rollout.collect import CollectConfig, collect
 
     root = tmp_path / "ds"
     first = OrcaDatasetWriter("local/t", root, privileged=False, journal=True)

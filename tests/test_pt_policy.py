@@ -8,7 +8,7 @@ import pytest
 import torch
 from lerobot.configs import FeatureType, PolicyFeature
 
-from orca_lerobot.data import schema
+from orca_lerobot import schema
 from orca_lerobot.data.fast_dataset import FastWindowDataset
 from orca_lerobot.policies.pt.configuration_pt import PTConfig, student_inputs
 from orca_lerobot.policies.pt.modeling_pt import PTPolicy

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 import torch
 
-from orca_lerobot.eval.harness import mean_pm_std
 from orca_lerobot.eval.tables import pt_train_flags
+from orca_lerobot.rollout.trials import mean_pm_std
 
 NAME = "pt_motor_w3"  # a variant with a non-default window, so the card's title says which
 TINY = [  # a tiny network (make_report's QUICK_PT_FLAGS): plumbing, not learning
@@ -22,8 +22,8 @@ TINY = [  # a tiny network (make_report's QUICK_PT_FLAGS): plumbing, not learnin
 
 @pytest.fixture(scope="module")
 def shipped(tiny_dataset, tmp_path_factory):
+    from orca_lerobot.ship.run import ship
     from orca_lerobot.student.train import main as train_pt
-    from orca_lerobot.teacher.ship import ship
 
     tmp = tmp_path_factory.mktemp("ship")
     run = tmp / "train" / NAME
@@ -48,10 +48,10 @@ def shipped(tiny_dataset, tmp_path_factory):
 
 
 def test_shipped_folder_acts_as_the_run(shipped):
-    from orca_lerobot.data.schema import SIM_KEYS
-    from orca_lerobot.eval.lerobot_policy import LeRobotBatchPolicy
     from orca_lerobot.policies.pt.configuration_pt import student_inputs
     from orca_lerobot.policies.pt.modeling_pt import PTPolicy
+    from orca_lerobot.rollout.lerobot_policy import LeRobotBatchPolicy
+    from orca_lerobot.schema import SIM_KEYS
 
     run, out = shipped
     for f in ("config.json", "model.safetensors", "policy_preprocessor.json", "policy_postprocessor.json"):
@@ -78,7 +78,7 @@ def test_card_holds_the_measured_numbers_and_the_train_command(shipped, tiny_dat
     import draccus
     from lerobot.configs.train import TrainPipelineConfig
 
-    from orca_lerobot.student.ship import train_command
+    from orca_lerobot.ship.pt import train_command
 
     run, out = shipped
     card = (out / "README.md").read_text()

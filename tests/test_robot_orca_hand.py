@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from orca_lerobot import hand as H
-from orca_lerobot.data import schema
+from orca_lerobot import schema
 from orca_lerobot.robots import features
 from orca_lerobot.robots.orca_hand import (
     OrcaCalibrationError,

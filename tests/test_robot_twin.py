@@ -221,7 +221,7 @@ def test_lerobot_rollout_runs_pt_on_the_twin_and_the_recording_converts_to_the_s
     split into the shared schema (LeRobot packs robot floats into one observation.state)."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
-    from orca_lerobot.data import schema as S
+    from orca_lerobot import schema as S
     from orca_lerobot.data.convert import to_schema
 
     rec = tmp_path / "rollout_twin"

@@ -4,10 +4,11 @@ import json
 
 import pytest
 
-from orca_lerobot.eval.evaluate import load_policy
 from orca_lerobot.protocol import EvalProtocol
+from orca_lerobot.rollout.load import load_policy
+from orca_lerobot.rollout.rsl_rl_policy import DirectionPairPolicy
 from orca_lerobot.ship.pair import TARGET_CELLS, TRACKING_CELLS, ship_pair
-from orca_lerobot.teacher.policy import DirectionPairPolicy, export_random_actor
+from orca_lerobot.teacher.policy import export_random_actor
 
 
 def _run(root, name: str, direction: int, seed: int):

@@ -13,8 +13,8 @@ import pyarrow.parquet as pq
 import pytest
 from test_mcap_ingest import COMMANDS, MOTORS, SENSORS, config, make_messages, refused, write_bag
 
+from orca_lerobot import schema
 from orca_lerobot.cli import main
-from orca_lerobot.data import schema
 from orca_lerobot.data.validate import validate_dataset
 from orca_lerobot.data.writer import OrcaDatasetWriter
 

@@ -6,10 +6,13 @@ import numpy as np
 import pytest
 import torch
 
-from orca_lerobot.eval.evaluate import PolicyLoadError, evaluate_policy, load_policy
+from orca_lerobot.eval.evaluate import evaluate_policy
+from orca_lerobot.protocol import EvalProtocol
+from orca_lerobot.rollout.load import PolicyLoadError, load_policy
+from orca_lerobot.rollout.rsl_rl_policy import DirectionPairPolicy, RslRlPolicy, export_pair
+from orca_lerobot.rollout.vecenv import OrcaVecEnv
 from orca_lerobot.sim.batch import SimConfig
-from orca_lerobot.teacher.policy import DirectionPairPolicy, RslRlPolicy, export_pair, export_random_actor
-from orca_lerobot.teacher.vecenv import OrcaVecEnv
+from orca_lerobot.teacher.policy import export_random_actor
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +43,10 @@ def test_a_pair_evaluates_in_both_directions(pair):
     path, _, _ = pair
     torch.manual_seed(0)
     for speed in (1.5, -1.5):
-        r = evaluate_policy(path, trials=2, seconds=1.0, seed=123, speed=speed, progress=False)
+        protocol = EvalProtocol(
+            trials=2, seconds=1.0, seed=123, speed=abs(speed), direction="+z" if speed > 0 else "-z"
+        )
+        r = evaluate_policy(path, protocol, progress=False)
         assert len(r["per_trial"]["rpm"]) == 2
 
 

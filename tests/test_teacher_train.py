@@ -62,7 +62,7 @@ def test_sigkill_then_resume_loses_at_most_one_checkpoint_interval(tmp_path):
     cfg = json.loads((run / "policy" / "config.json").read_text())
     assert cfg["type"] == "orca_rsl_rl_mlp" and cfg["iteration"] == saved + 2  # the last completed iteration
     # shipping: weights, config, curve and a card with the measured numbers and their commands
-    from orca_lerobot.teacher.ship import ship
+    from orca_lerobot.ship.run import ship
 
     shipped = ship(run, tmp_path / "policies" / "teacher", trials=1, seconds=1.0)
     card = (shipped / "README.md").read_text()
@@ -130,9 +130,10 @@ def test_residual_actions_are_around_home_and_ship_with_the_policy(tmp_path):
     import numpy as np
 
     from orca_lerobot import hand
+    from orca_lerobot.rollout.action_space import ActionMap
+    from orca_lerobot.rollout.rsl_rl_policy import RslRlPolicy
     from orca_lerobot.sim.task import TaskConfig
-    from orca_lerobot.teacher.action_space import ActionMap
-    from orca_lerobot.teacher.policy import RslRlPolicy, export_random_actor
+    from orca_lerobot.teacher.policy import export_random_actor
 
     home = TaskConfig().home_pose()
     amap = ActionMap.from_scale(0.6, home)

@@ -5,7 +5,7 @@
 # then merge the rounds:
 #   orca-lerobot aggregate-datasets outputs/datasets/orca_teacher_55mm outputs/datasets/orca_dagger_r1 \
 #     --out outputs/datasets/orca_dagger_agg1 --repo-id local/orca_dagger_agg1
-# Every key is a field of orca_lerobot.data.collect.CollectConfig (sim: SimConfig).
+# Every key is a field of orca_lerobot.rollout.collect.CollectConfig (sim: SimConfig).
 actor: policies/pt_joint  # the student (a LeRobot pretrained_model folder of type pt)
 labeler: policies/teacher
 beta: 0.5  # lower it round after round as the student improves

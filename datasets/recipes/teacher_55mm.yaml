@@ -1,6 +1,6 @@
 # Distillation data: the teacher acts and labels itself on the 55 mm cube.
 #   orca-lerobot collect --config datasets/recipes/teacher_55mm.yaml
-# Every key is a field of orca_lerobot.data.collect.CollectConfig (sim: SimConfig); --key=value overrides.
+# Every key is a field of orca_lerobot.rollout.collect.CollectConfig (sim: SimConfig); --key=value overrides.
 # 256 episodes of 32 s at 20 Hz: about 164k frames (2.3 h), privileged keys included.
 actor: policies/teacher
 labeler: null  # the actor labels itself

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 
-from orca_lerobot.data import schema
+from orca_lerobot import schema
 from orca_lerobot.data.destination import (
     DatasetBusyError,
     PartialLock,
@@ -27,7 +27,7 @@ from orca_lerobot.data.destination import (
     move_into_place,
     partial_path,
 )
-from orca_lerobot.data.writer import read_episode_info
+from orca_lerobot.data.episode_info import read_episode_info
 
 
 class AggregateError(ValueError):

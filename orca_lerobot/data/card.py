@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from orca_lerobot.data import schema
+from orca_lerobot import schema
 
 CARD = "README.md"
 PROVENANCE = "meta/orca_provenance.json"
@@ -112,7 +112,7 @@ def card_kwargs(root: str | Path) -> dict:
     and the template's ``dataset_description``."""
     from lerobot.datasets.io_utils import load_info
 
-    from orca_lerobot.data.writer import read_episode_info
+    from orca_lerobot.data.episode_info import read_episode_info
 
     root = Path(root)
     info = load_info(root).to_dict()
@@ -145,7 +145,7 @@ def _intro(info: dict, kinds: list[str]) -> str:
     what = ", ".join(kinds) if kinds else "unknown source"
     return (
         f"ORCA hand in-hand cube rotation ({what}), robot type `{info.get('robot_type')}`, {info['fps']} Hz, "
-        f"in the shared schema of `orca_lerobot.data.schema` (orca-lerobot).  Joint vectors are 17 wide in the "
+        f"in the shared schema of `orca_lerobot.schema` (orca-lerobot).  Joint vectors are 17 wide in the "
         f"joint table's order.  {len(privileged)} privileged key(s) (`observation.privileged.*`): reconstruction "
         "targets only, never a student's inputs.  Per-episode facts (cube size, randomized physics, sensor "
         f"parameters, actor/labeler, seeds) are in `{schema.EPISODE_INFO}`, one JSON row per episode."

@@ -12,8 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
+from orca_lerobot.data.episode_info import read_episode_info
 from orca_lerobot.data.fast_dataset import FastWindowDataset
-from orca_lerobot.data.writer import OrcaDatasetWriter, read_episode_info
+from orca_lerobot.data.writer import OrcaDatasetWriter
 
 
 def to_schema(src: str | Path, out: str | Path, repo_id: str, overwrite: bool = False) -> Path:

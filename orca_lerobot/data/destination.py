@@ -20,7 +20,7 @@ import os
 import shutil
 from pathlib import Path
 
-from orca_lerobot.data import schema
+from orca_lerobot import schema
 
 JOURNAL = "orca_journal"  # inside <root>.partial: the lock, the writer's facts, one file an episode
 LOCK = "lock"

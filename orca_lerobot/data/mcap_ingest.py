@@ -35,8 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from orca_lerobot import hand
-from orca_lerobot.data import schema
+from orca_lerobot import hand, schema
 from orca_lerobot.data.bounds import ValueBounds, check_values, describe
 from orca_lerobot.messages import capped
 

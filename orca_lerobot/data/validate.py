@@ -34,7 +34,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from orca_lerobot.data import schema
+from orca_lerobot import schema
 from orca_lerobot.data.bounds import ValueBounds, check_values, describe
 
 INFO = "meta/info.json"
@@ -142,7 +142,7 @@ def check_info(info: dict, expect: str | None) -> list[Problem]:
     known = set(schema.REAL_FEATURES) | set(schema.PRIVILEGED_FEATURES) | set(INDEX_DTYPES)
     for key in features:
         if key not in known:
-            problems.append(Problem(INFO, "not a key of the schema (orca_lerobot.data.schema)", key))
+            problems.append(Problem(INFO, "not a key of the schema (orca_lerobot.schema)", key))
     for key, dtype in INDEX_DTYPES.items():
         if key not in features:
             problems.append(Problem(INFO, "LeRobot index feature missing", key))

@@ -42,7 +42,7 @@ from lerobot.datasets.io_utils import get_file_size_in_mb, write_info, write_sta
 from lerobot.datasets.utils import update_chunk_file_indices
 from lerobot.utils.utils import flatten_dict
 
-from orca_lerobot.data import schema
+from orca_lerobot import schema
 from orca_lerobot.data.destination import (
     JOURNAL,
     DatasetBusyError,
@@ -55,7 +55,7 @@ from orca_lerobot.data.destination import (
     write_writer_info,
 )
 
-__all__ = ["DatasetExistsError", "OrcaDatasetWriter", "partial_path", "read_episode_info"]
+__all__ = ["DatasetExistsError", "OrcaDatasetWriter", "partial_path"]
 
 
 class StateDatasetWriter(DatasetWriter):
@@ -373,10 +373,3 @@ class OrcaDatasetWriter:
             self.finalize()
         else:
             self.abort()
-
-
-def read_episode_info(root: str | Path) -> list[dict]:
-    path = Path(root) / schema.EPISODE_INFO
-    if not path.exists():
-        return []
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]

@@ -16,7 +16,7 @@ import gymnasium as gym
 from lerobot.configs import FeatureType, PolicyFeature
 from lerobot.envs.configs import EnvConfig
 
-from orca_lerobot.data import schema
+from orca_lerobot import schema
 from orca_lerobot.sim.gym_env import STUDENT_KEYS
 
 GYM_ID = "OrcaCubeRotateZ-v0"

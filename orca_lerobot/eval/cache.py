@@ -2,7 +2,7 @@
 (condition, world, cube, command, trials, seconds, seed) and the simulation's code.
 
 A report rerun then evaluates only what changed: new weights, a new cell, or a change to the
-physics (any file of ``orca_lerobot/sim``, the harness or the grid), which rightly invalidates
+physics (any file of ``orca_lerobot/sim``, the rollout layer or the grid), which rightly invalidates
 every result. Records are small JSON (per-trial values, with the git commit and fingerprints) and
 are committed under ``reports/evals/`` so the report regenerates without retraining.
 """
@@ -22,7 +22,7 @@ from orca_lerobot.protocol import EvalProtocol
 ROOT = Path(__file__).resolve().parents[2]
 CACHE_DIR = ROOT / "reports" / "evals"
 CARD_FILES = {"README.md", "eval.json", "learning_curve.csv", "learning_curve.png", "throughput.json"}
-CODE = ("orca_lerobot/sim", "orca_lerobot/eval/harness.py", "orca_lerobot/command.py", "configs/eval/grid.yaml")
+CODE = ("orca_lerobot/sim", "orca_lerobot/rollout", "orca_lerobot/command.py", "configs/eval/grid.yaml")
 
 
 def fingerprint(policy_dir: str | Path) -> str:

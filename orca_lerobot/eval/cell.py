@@ -9,10 +9,10 @@ import torch
 
 from orca_lerobot.eval import cache
 from orca_lerobot.eval.conditions import resolve, sim_config
-from orca_lerobot.eval.harness import run_trials
-from orca_lerobot.eval.metrics import strict_json
 from orca_lerobot.eval.stats import bootstrap_ci
 from orca_lerobot.protocol import EvalProtocol
+from orca_lerobot.rollout.trials import run_trials
+from orca_lerobot.sim.metrics import strict_json
 
 METRICS = ("rpm", "ra", "dfsr", "dc", "omega_z")
 NOMINAL = EvalProtocol()
@@ -28,7 +28,7 @@ def evaluate_cell(
     """Per-trial metrics, mean and std, and ``ci95`` (bootstrap over trials) for each metric."""
     if use_cache and (hit := cache.load(policy_dir, protocol, cache_dir)) is not None:
         return hit
-    from orca_lerobot.eval.evaluate import load_policy
+    from orca_lerobot.rollout.load import load_policy
 
     torch.set_num_threads(1)  # batch-of-trials inference: one thread, the physics has the rest
     policy = load_policy(policy_dir)

@@ -14,8 +14,8 @@ from typing import Any
 
 import yaml
 
-from orca_lerobot.eval.harness import trial_sim_config
 from orca_lerobot.protocol import EvalProtocol
+from orca_lerobot.rollout.trials import trial_sim_config
 from orca_lerobot.sim.batch import SimConfig
 
 GRID_FILE = Path(__file__).resolve().parents[2] / "configs" / "eval" / "grid.yaml"

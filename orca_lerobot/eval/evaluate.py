@@ -1,118 +1,38 @@
-"""``orca-lerobot evaluate``: one entry for every kind of policy folder."""
+"""``orca-lerobot evaluate``: one cell of the protocol for every kind of policy folder."""
 
 from __future__ import annotations
 
-import json
-import math
 from pathlib import Path
 
-import numpy as np
-
-from orca_lerobot.eval.harness import BatchPolicy, format_metrics, run_trials, trial_sim_config
-
-
-class PolicyLoadError(ValueError):
-    """A policy folder that cannot be read; the message names the file."""
-
-
-def check_policy_files(path: Path) -> None:
-    """Every ``*.safetensors`` of the folder opens and reads whole: a truncated or corrupt file is
-    named here instead of deep inside the loader."""
-    from safetensors import safe_open
-
-    for f in sorted(path.glob("*.safetensors")):
-        try:
-            with safe_open(str(f), framework="numpy") as st:
-                for key in st.keys():
-                    st.get_tensor(key)
-        except Exception as exc:  # noqa: BLE001 - safetensors raises its own error types
-            raise PolicyLoadError(f"{f}: not a readable safetensors file ({exc})") from exc
-
-
-def check_finite_weights(path: Path) -> None:
-    """Every tensor of every ``*.safetensors`` in the folder is finite: a NaN policy is not shipped."""
-    from safetensors.numpy import load_file
-
-    check_policy_files(path)
-    for f in sorted(path.glob("*.safetensors")):
-        for name, t in load_file(str(f)).items():
-            if t.dtype.kind == "f" and not np.isfinite(t).all():
-                n = int((~np.isfinite(t)).sum())
-                raise PolicyLoadError(f"{f}: tensor {name} has {n} non-finite values (NaN or inf): a broken policy")
-
-
-def read_policy_config(path: Path) -> dict:
-    cfg_file = path / "config.json"
-    if not cfg_file.is_file():
-        raise PolicyLoadError(f"{cfg_file} not found: --policy must be a policy folder")
-    try:
-        cfg = json.loads(cfg_file.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise PolicyLoadError(f"{cfg_file}: not JSON ({exc})") from exc
-    if not isinstance(cfg, dict):
-        raise PolicyLoadError(f"{cfg_file}: not a JSON object")
-    return cfg
-
-
-def load_policy(path: str | Path) -> BatchPolicy:
-    """A shipped PPO folder (config.json type orca_rsl_rl_mlp), a pair of direction specialists
-    (orca_rsl_rl_pair) or a LeRobot pretrained_model."""
-    path = Path(path)
-    kind = read_policy_config(path).get("type")
-    from orca_lerobot.teacher.policy import PAIR_KIND, PAIR_MEMBERS, POLICY_KIND, DirectionPairPolicy, RslRlPolicy
-
-    for folder in [path] + ([path / m for m in PAIR_MEMBERS] if kind == PAIR_KIND else []):
-        check_policy_files(folder)
-    try:
-        if kind == POLICY_KIND:
-            return RslRlPolicy.from_dir(path)
-        if kind == PAIR_KIND:
-            return DirectionPairPolicy.from_dir(path)
-        if kind == "pt":
-            from orca_lerobot.eval.lerobot_policy import LeRobotBatchPolicy
-
-            return LeRobotBatchPolicy.from_pretrained(path)
-    except (KeyError, ValueError, TypeError, RuntimeError) as exc:
-        raise PolicyLoadError(f"{path}: cannot load the {kind} policy ({type(exc).__name__}: {exc})") from exc
-    raise PolicyLoadError(f"{path / 'config.json'}: unknown policy type {kind!r}")
-
-
-def check_protocol(trials: int, seconds: float, speed: float) -> None:
-    """Trials that never run score DFSR 100% and DC 0: refuse them, naming the flag."""
-    if trials <= 0:
-        raise ValueError(f"--trials must be positive, got {trials}")
-    if not (math.isfinite(seconds) and seconds > 0):
-        raise ValueError(f"--seconds must be finite and > 0, got {seconds}")
-    if not (math.isfinite(speed) and speed != 0):
-        raise ValueError(f"--speed must be finite and non-zero, got {speed}")
+from orca_lerobot.eval.cache import CACHE_DIR
+from orca_lerobot.eval.cell import evaluate_cell
+from orca_lerobot.eval.conditions import resolve
+from orca_lerobot.protocol import EvalProtocol
+from orca_lerobot.rollout.trials import format_metrics
 
 
 def evaluate_policy(
     path: str | Path,
-    cube_size_mm: int = 55,
-    trials: int = 3,
-    seconds: float = 60.0,
-    seed: int = 0,
-    speed: float = 1.5,
+    protocol: EvalProtocol,
     progress: bool = True,
+    use_cache: bool = False,
+    cache_dir: Path = CACHE_DIR,
 ) -> dict:
-    """The protocol's trials; per-trial values and mean/std of RPM, RA, DFSR, DC and omega_z.
-    Non-finite values stay NaN here; ``metrics.strict_json`` makes them null for a file."""
-    import torch
-
-    check_protocol(trials, seconds, speed)
-    torch.set_num_threads(1)  # batch-of-trials inference: one thread, the physics has the rest
-    policy = load_policy(path)
-    cfg = trial_sim_config(cube_size_mm, trials, seconds, seed, speed)
-    result = run_trials(policy, cfg, progress=progress, name=str(path))
+    """One cell of the protocol (``eval.cell``): per-trial values, mean/std and 95% intervals of
+    RPM, RA, DFSR, DC and omega_z, with the cell's settings; prints the one-line summary.
+    Non-finite values are null (strict JSON)."""
+    result = evaluate_cell(path, protocol, use_cache=use_cache, cache_dir=cache_dir, progress=progress)
+    cell = resolve(protocol)
     result.update(
         {
             "policy": str(path),
-            "cube_mm": cube_size_mm,
-            "trials": trials,
-            "seconds": seconds,
-            "seed": seed,
-            "speed": speed,
+            "cube_mm": cell.cube_size_mm,
+            "trials": cell.trials,
+            "seconds": cell.seconds,
+            "seed": cell.seed,
+            "speed": cell.signed_speed,
+            "world": cell.world,
+            "condition": cell.condition,
         }
     )
     print(format_metrics(result))

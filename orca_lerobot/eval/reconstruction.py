@@ -23,7 +23,7 @@ from tensordict import TensorDict
 
 from orca_lerobot import hand
 from orca_lerobot.eval import paper
-from orca_lerobot.eval.harness import BatchPolicy, run_trials, trial_sim_config
+from orca_lerobot.rollout.trials import BatchPolicy, run_trials, trial_sim_config
 
 AXES = ("x", "y", "z")
 GROUP_LABELS = {"wrist": "Wrist", "abd": "ABD", "mcp": "MCP", "pip": "PIP", "dip": "DIP"}
@@ -117,7 +117,7 @@ class ObservingPolicy:
 
 def load_reconstructing(path: Path):
     """A LeRobot ``pt`` policy folder with its reconstruction heads (a No-Recon student has none)."""
-    from orca_lerobot.eval.evaluate import load_policy
+    from orca_lerobot.rollout.load import load_policy
 
     policy = load_policy(path)
     if getattr(policy, "actor", None) != "pt":
@@ -140,7 +140,7 @@ def rollout(
     """Run the batched sim with every model observing; truth and predictions per step."""
     import torch
 
-    from orca_lerobot.eval.evaluate import load_policy
+    from orca_lerobot.rollout.load import load_policy
 
     torch.set_num_threads(1)
     loaded = {name: load_reconstructing(Path(p)) for name, p in models.items()}

@@ -19,7 +19,7 @@ import numpy as np
 from tqdm import tqdm
 
 from orca_lerobot.eval import paper
-from orca_lerobot.eval.harness import run_trials, trial_sim_config
+from orca_lerobot.rollout.trials import run_trials, trial_sim_config
 
 
 def _pt(sensor: str, window: int, encoder: str = "transformer", reconstruction: bool = True) -> dict:
@@ -127,7 +127,7 @@ class Evaluator:
         if key not in self.cache:
             import torch
 
-            from orca_lerobot.eval.evaluate import load_policy
+            from orca_lerobot.rollout.load import load_policy
 
             torch.set_num_threads(1)
             b = self.budget

@@ -22,7 +22,7 @@ import numpy as np
 from tensordict import TensorDict
 
 from orca_lerobot import hand
-from orca_lerobot.eval.harness import BatchPolicy, run_trials, trial_sim_config
+from orca_lerobot.rollout.trials import BatchPolicy, run_trials, trial_sim_config
 
 CONDITIONS: dict[str, int | None] = {"no cube": None, "45 mm": 45, "55 mm": 55, "65 mm": 65}
 JOINTS = ("thumb_mcp", "thumb_pip", "index_mcp", "ring_mcp")  # the paper's panels (a)-(d)
@@ -121,7 +121,7 @@ def evaluate(
     """Every condition, scored and plotted; writes tracking.json.  No policy: the scripted sweep."""
     import torch
 
-    from orca_lerobot.eval.evaluate import load_policy
+    from orca_lerobot.rollout.load import load_policy
 
     torch.set_num_threads(1)
     t0 = time.perf_counter()

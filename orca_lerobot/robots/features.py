@@ -18,8 +18,7 @@ from functools import cache
 
 import numpy as np
 
-from orca_lerobot import hand
-from orca_lerobot.data import schema
+from orca_lerobot import hand, schema
 
 ACTION_SUFFIX = ".pos"
 

@@ -15,9 +15,9 @@ from pathlib import Path
 
 from orca_lerobot.eval.cache import CACHE_DIR
 from orca_lerobot.eval.cell import evaluate_cell
-from orca_lerobot.eval.evaluate import check_finite_weights
 from orca_lerobot.protocol import EvalProtocol
-from orca_lerobot.teacher.policy import PAIR_MEMBERS, export_pair
+from orca_lerobot.rollout.load import check_finite_weights
+from orca_lerobot.rollout.rsl_rl_policy import PAIR_MEMBERS, export_pair
 
 # The targets' cells: each cube size in both directions at 1.5 rad/s, and command tracking at 55 mm.
 TARGET_CELLS = [(cube, 1.5, d) for cube in (45, 55, 65) for d in ("+z", "-z")]

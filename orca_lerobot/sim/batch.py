@@ -15,8 +15,8 @@ import numpy as np
 
 from orca_lerobot import hand
 from orca_lerobot.command import CommandShaper
-from orca_lerobot.eval.metrics import RotationMetrics
 from orca_lerobot.sim import task as T
+from orca_lerobot.sim.metrics import RotationMetrics
 from orca_lerobot.sim.model import (
     CONTROL_DT,
     DECIMATION,

@@ -14,8 +14,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from orca_lerobot import hand
-from orca_lerobot.data import schema
+from orca_lerobot import hand, schema
 from orca_lerobot.sim.batch import CubeRotationBatch, SimConfig
 
 STUDENT_KEYS = ("joint_pos", "joint_vel", "motor_pos", "motor_vel", "prev_action", "prev_command", "goal")

@@ -1,147 +1,22 @@
-"""PPO policies (teacher, Proprio-PPO, Extero-PPO) as shipped artifacts: safetensors + config.json.
-
-A shipped policy is rsl_rl's own ``MLPModel`` (normalizer included), rebuilt from its config.
-"""
+"""A freshly initialized teacher-architecture actor as a shipped folder: what tests, quick reports
+and benchmarks drive the pipeline with when no trained policy is at hand."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
-import numpy as np
 import torch
-from rsl_rl.models import MLPModel
-from safetensors.torch import load_file, save_file
-from tensordict import TensorDict
 
-from orca_lerobot import hand
-from orca_lerobot.teacher.action_space import ActionMap
-from orca_lerobot.teacher.vecenv import ACTOR_GROUPS
-
-POLICY_KIND = "orca_rsl_rl_mlp"
-PAIR_KIND = "orca_rsl_rl_pair"  # two direction specialists behind one loader
-PAIR_MEMBERS = {"pos": 1.0, "neg": -1.0}  # sub-folder -> the command sign it serves
-
-
-def actor_model_cfg(hidden_dims: list[int], activation: str, init_std: float) -> dict:
-    return {
-        "hidden_dims": list(hidden_dims),
-        "activation": activation,
-        "obs_normalization": True,
-        "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": init_std, "std_type": "scalar"},
-    }
-
-
-def build_actor(group_dims: dict[str, int], actor: str, model_cfg: dict) -> MLPModel:
-    obs = TensorDict({k: torch.zeros(1, d) for k, d in group_dims.items()}, batch_size=[1])
-    return MLPModel(obs, {"actor": list(ACTOR_GROUPS[actor])}, "actor", hand.NUM_JOINTS, **model_cfg)
-
-
-class RslRlPolicy:
-    """Deterministic (mean) actions of a PPO actor, from the observation groups of ``OrcaVecEnv``."""
-
-    def __init__(self, model: MLPModel, actor: str, meta: dict | None = None):
-        self.model = model.eval()
-        self.actor = actor
-        self.meta = meta or {}
-        self.action_map = ActionMap.from_meta(self.meta)
-
-    @classmethod
-    def from_dir(cls, path: str | Path) -> RslRlPolicy:
-        path = Path(path)
-        cfg_file = path / "config.json"
-        if not cfg_file.is_file():
-            raise FileNotFoundError(f"{cfg_file} not found: not a shipped PPO policy folder")
-        cfg = json.loads(cfg_file.read_text())
-        if cfg.get("type") != POLICY_KIND:
-            raise ValueError(f"{cfg_file}: 'type' is {cfg.get('type')!r}, expected {POLICY_KIND!r}")
-        model = build_actor(cfg["group_dims"], cfg["actor"], cfg["model"])
-        model.load_state_dict(load_file(path / "model.safetensors"))
-        return cls(model, cfg["actor"], cfg)
-
-    def reset(self, ids: np.ndarray | None = None) -> None:
-        """An MLP keeps no state between steps."""
-
-    @torch.inference_mode()
-    def act(self, groups: TensorDict, raw: dict[str, np.ndarray] | None = None) -> np.ndarray:
-        return self.action_map.to_task(self.model(groups).numpy())
-
-
-class DirectionPairPolicy:
-    """Two PPO specialists, one per command sign, as one policy: each env's action comes from the
-    specialist whose direction matches the sign of its commanded omega_z (the goal's 3rd entry).
-
-    This is the teacher of the general task where PPO on this budget learns one direction per run
-    (configs/teacher.yaml, configs/teacher_neg.yaml); students distil from it as from one teacher.
-    """
-
-    def __init__(self, members: dict[str, RslRlPolicy], meta: dict | None = None):
-        if set(members) != set(PAIR_MEMBERS):
-            raise ValueError(f"a direction pair needs members {sorted(PAIR_MEMBERS)}, got {sorted(members)}")
-        actors = {m.actor for m in members.values()}
-        if len(actors) != 1:
-            raise ValueError(f"the pair's members read different observations: {sorted(actors)}")
-        self.members = members
-        self.actor = actors.pop()
-        self.meta = meta or {}
-
-    @classmethod
-    def from_dir(cls, path: str | Path) -> DirectionPairPolicy:
-        path = Path(path)
-        cfg = json.loads((path / "config.json").read_text())
-        if cfg.get("type") != PAIR_KIND:
-            raise ValueError(f"{path / 'config.json'}: 'type' is {cfg.get('type')!r}, expected {PAIR_KIND!r}")
-        return cls({name: RslRlPolicy.from_dir(path / name) for name in PAIR_MEMBERS}, cfg)
-
-    def reset(self, ids: np.ndarray | None = None) -> None:
-        """MLPs keep no state between steps."""
-
-    def act(self, groups: TensorDict, raw: dict[str, np.ndarray]) -> np.ndarray:
-        sign = np.where(np.asarray(raw["goal"])[:, 2] < 0, -1.0, 1.0)
-        out = None
-        for name, member in self.members.items():
-            rows = sign == PAIR_MEMBERS[name]
-            if rows.any():
-                a = member.act(groups)
-                out = np.zeros_like(a) if out is None else out
-                out[rows] = a[rows]
-        return out
-
-
-def export_pair(pos: str | Path, neg: str | Path, out: str | Path, meta: dict) -> Path:
-    """``out/pos`` and ``out/neg`` copied from two shipped specialists, and the pair's config."""
-    import shutil
-
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    for name, src in (("pos", Path(pos)), ("neg", Path(neg))):
-        RslRlPolicy.from_dir(src)  # a member must load before it is shipped
-        dst = out / name
-        dst.mkdir(exist_ok=True)
-        for f in ("config.json", "model.safetensors"):
-            shutil.copy2(src / f, dst / f)
-    (out / "config.json").write_text(json.dumps({"type": PAIR_KIND, "members": PAIR_MEMBERS, **meta}, indent=2) + "\n")
-    return out
-
-
-def export_policy(
-    model: MLPModel, actor: str, group_dims: dict[str, int], model_cfg: dict, out: str | Path, meta: dict
-) -> Path:
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    state = {k: v.detach().cpu().contiguous() for k, v in model.state_dict().items()}
-    save_file(state, out / "model.safetensors")
-    cfg = {"type": POLICY_KIND, "actor": actor, "group_dims": group_dims, "model": model_cfg, **meta}
-    (out / "config.json").write_text(json.dumps(cfg, indent=2) + "\n")
-    return out
+from orca_lerobot.rollout.rsl_rl_policy import actor_model_cfg, build_actor, export_policy
+from orca_lerobot.rollout.vecenv import ACTOR_GROUPS
 
 
 def export_random_actor(out: str | Path, actor: str = "teacher", seed: int = 0, note: str = "random init") -> Path:
     """A freshly initialized (seeded) actor with the paper's architecture, as a shipped folder: the
     stand-in that tests, quick reports and benchmarks drive the pipeline with."""
+    from orca_lerobot.rollout.vecenv import OrcaVecEnv
     from orca_lerobot.sim.batch import SimConfig
     from orca_lerobot.teacher.config import PPOConfig
-    from orca_lerobot.teacher.vecenv import OrcaVecEnv
 
     groups = OrcaVecEnv(SimConfig(num_envs=1, nthread=1), actor=actor).get_observations()
     dims = {k: int(groups[k].shape[-1]) for k in ACTOR_GROUPS[actor]}

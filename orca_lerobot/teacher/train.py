@@ -21,13 +21,13 @@ import numpy as np
 import torch
 from rsl_rl.runners import OnPolicyRunner
 
-from orca_lerobot.eval.harness import format_metrics, run_trials, trial_sim_config
+from orca_lerobot.rollout.action_space import ActionMap
+from orca_lerobot.rollout.rsl_rl_policy import RslRlPolicy, actor_model_cfg, export_policy
+from orca_lerobot.rollout.trials import format_metrics, run_trials, trial_sim_config
+from orca_lerobot.rollout.vecenv import ACTOR_GROUPS, OrcaVecEnv
 from orca_lerobot.sim.task import REWARD_TERMS
-from orca_lerobot.teacher.action_space import ActionMap
 from orca_lerobot.teacher.checkpoint import CHECKPOINT, find_checkpoint, load_checkpoint, save_checkpoint
 from orca_lerobot.teacher.config import TrainConfig
-from orca_lerobot.teacher.policy import RslRlPolicy, actor_model_cfg, export_policy
-from orca_lerobot.teacher.vecenv import ACTOR_GROUPS, OrcaVecEnv
 
 CURVE = "learning_curve.csv"
 CURVE_FIELDS = (

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from lerobot.configs import FeatureType, NormalizationMode, PolicyFeature, PreTrainedConfig
 from lerobot.optim import AdamWConfig
 
-from orca_lerobot.data import schema
+from orca_lerobot import schema
 
 ENCODERS = ("transformer", "mlp", "lstm")
 RECON_TARGETS = {

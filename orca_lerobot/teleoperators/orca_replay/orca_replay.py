@@ -15,7 +15,7 @@ from lerobot.teleoperators.teleoperator import Teleoperator
 from lerobot.utils.decorators import check_if_already_connected, check_if_not_connected
 
 from orca_lerobot import hand as H
-from orca_lerobot.data import schema
+from orca_lerobot import schema
 from orca_lerobot.robots import features
 
 from .config_orca_replay import OrcaReplayConfig

@@ -14,8 +14,8 @@ import torch
 from tensordict import TensorDict
 from tqdm import tqdm
 
-from orca_lerobot.eval.metrics import mean_std
 from orca_lerobot.sim.batch import SimConfig
+from orca_lerobot.sim.metrics import mean_std
 from orca_lerobot.sim.task import CommandConfig
 
 
@@ -74,7 +74,7 @@ def check_actions(action: np.ndarray, step: int, name: str) -> np.ndarray:
 def run_trials(policy: BatchPolicy, cfg: SimConfig, progress: bool = False, name: str = "policy") -> dict:
     """Run one trial per env for the task's episode length; per-trial metrics and mean +- std.
     ``name`` (the policy's folder) is what a non-finite action's error names."""
-    from orca_lerobot.teacher.vecenv import OrcaVecEnv
+    from orca_lerobot.rollout.vecenv import OrcaVecEnv
 
     if cfg.num_envs <= 0 or not cfg.task.episode_seconds > 0:
         raise ValueError(f"trials ({cfg.num_envs}) and seconds ({cfg.task.episode_seconds}) must be positive")

@@ -1,11 +1,7 @@
-"""``orca-lerobot ship-policy``: a trained run into ``policies/<name>`` with its model card.
+"""A PPO run of ``train-teacher`` (its exported ``policy/``) into ``policies/<name>`` with its card.
 
-Two kinds of run: a PPO run of ``train-teacher`` (its exported ``policy/``) and a ``train-pt``
-output folder (``checkpoints/last/pretrained_model``; the card is written by
-``orca_lerobot.student.ship``).  Both are evaluated and described here the same way: the paper's
-protocol (3 trials x 60 s, +1.5 rad/s about z) on the 55 mm and 65 mm cubes, run here.  The card
-holds only measured numbers: that evaluation, the training curve, the training budget and the
-commands that made each number.
+The card holds only measured numbers: the protocol on the 55 mm and 65 mm cubes (ship.common),
+the training curve, the training budget and the commands that made each number.
 """
 
 from __future__ import annotations
@@ -14,9 +10,8 @@ import json
 import shutil
 from pathlib import Path
 
-from orca_lerobot.eval.evaluate import check_finite_weights, evaluate_policy
-from orca_lerobot.eval.harness import format_metrics, mean_pm_std
-from orca_lerobot.eval.metrics import strict_json
+from orca_lerobot.rollout.load import check_finite_weights
+from orca_lerobot.ship.common import eval_commands, eval_section, evaluate_cubes, summary_line
 
 TITLES = {"teacher": "Teacher (privileged PPO)", "proprio": "Proprio-PPO", "extero": "Extero-PPO"}
 CONFIGS = {
@@ -24,17 +19,11 @@ CONFIGS = {
     "proprio": "configs/proprio_ppo.yaml",
     "extero": "configs/extero_ppo.yaml",
 }
-CUBES = (55, 65)
-SPEED = 1.5  # rad/s about +z, `orca-lerobot evaluate`'s default
 
 
-def ship(run_dir: str | Path, out: str | Path, trials: int = 3, seconds: float = 60.0, seed: int = 0) -> Path:
-    """Ship a train-teacher run (``run_dir/policy``) or a train-pt output folder into ``out``."""
+def ship_ppo(run_dir: str | Path, out: str | Path, trials: int = 3, seconds: float = 60.0, seed: int = 0) -> Path:
+    """Ship a train-teacher run (its exported ``run_dir/policy``) into ``out``."""
     run_dir, out = Path(run_dir), Path(out)
-    from orca_lerobot.student.ship import is_pt_run, ship_pt
-
-    if is_pt_run(run_dir):
-        return ship_pt(run_dir, out, trials=trials, seconds=seconds, seed=seed)
     src = run_dir / "policy"
     if not (src / "config.json").is_file():
         raise FileNotFoundError(
@@ -54,45 +43,6 @@ def ship(run_dir: str | Path, out: str | Path, trials: int = 3, seconds: float =
     results = evaluate_cubes(out, trials, seconds, seed)
     (out / "README.md").write_text(card(out, run_dir, cfg, results, trials, seconds, seed))
     return out
-
-
-# ---------------------------------------------------------------------------------------------- shared by both cards
-def evaluate_cubes(out: Path, trials: int, seconds: float, seed: int) -> dict[int, dict]:
-    """The protocol on each cube, as ``orca-lerobot evaluate`` runs it; written to ``out/eval.json``."""
-    results = {
-        cube: evaluate_policy(
-            out, cube_size_mm=cube, trials=trials, seconds=seconds, seed=seed, speed=SPEED, progress=False
-        )
-        for cube in CUBES
-    }
-    (out / "eval.json").write_text(json.dumps(strict_json(results), indent=2, allow_nan=False) + "\n")
-    return results
-
-
-def eval_section(results: dict, trials: int, seconds: float, seed: int) -> list[str]:
-    """The card's evaluation heading and table: one row per cube, mean ± std over the trials."""
-    lines = [
-        f"## Evaluation (simulation; deterministic actions, {trials} trials x {seconds:g} s, +{SPEED:g} rad/s "
-        f"about +z, domain randomization and sensor models on, seed {seed})",
-        "",
-        "| cube | RPM | RA (%) | DFSR (%) | DC |",
-        "|---|---|---|---|---|",
-    ]
-    for cube, r in results.items():
-        lines.append(f"| {cube} mm | " + " | ".join(mean_pm_std(r, k) for k in ("rpm", "ra", "dfsr", "dc")) + " |")
-    return lines
-
-
-def eval_commands(out: Path, trials: int, seconds: float, seed: int) -> list[str]:
-    """The ``orca-lerobot evaluate`` lines that reproduce the table (the lines of a bash block)."""
-    return [
-        f"orca-lerobot evaluate --policy {out} --cube {cube} --trials {trials} --seconds {seconds:g} --seed {seed}"
-        for cube in CUBES
-    ]
-
-
-def summary_line(results: dict) -> str:
-    return "Summary: " + "; ".join(f"{cube} mm: {format_metrics(r)}" for cube, r in results.items())
 
 
 # ---------------------------------------------------------------------------------------------- PPO

@@ -24,8 +24,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from orca_lerobot import hand
-from orca_lerobot.data import schema
+from orca_lerobot import hand, schema
 from orca_lerobot.data.destination import check_destination, check_partial_free
 from orca_lerobot.data.interrupt import StopSignals
 from orca_lerobot.data.writer import OrcaDatasetWriter
@@ -92,8 +91,8 @@ def episode_info(env, i: int, cfg: CollectConfig, episode_seed: int) -> dict:
 
 def collect(cfg: CollectConfig, command: str | None = None) -> dict:
     """Roll out, write the dataset and its card (``command``: the command line, for the card)."""
-    from orca_lerobot.eval.evaluate import load_policy
-    from orca_lerobot.teacher.vecenv import OrcaVecEnv
+    from orca_lerobot.rollout.load import load_policy
+    from orca_lerobot.rollout.vecenv import OrcaVecEnv
 
     inputs = [Path(p) for p in (cfg.actor, cfg.labeler) if p]
     check_destination(Path(cfg.root), cfg.overwrite, inputs)  # before minutes of loading and rollout

@@ -8,9 +8,9 @@ from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
 from orca_lerobot import hand
+from orca_lerobot.rollout.action_space import ActionMap
 from orca_lerobot.sim.batch import CubeRotationBatch, SimConfig
 from orca_lerobot.sim.task import REWARD_TERMS
-from orca_lerobot.teacher.action_space import ActionMap
 
 # Actor observation sets of the three PPO policies of the paper (the critic sees "critic").
 ACTOR_GROUPS = {

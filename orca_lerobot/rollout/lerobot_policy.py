@@ -15,8 +15,7 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
-from orca_lerobot import hand
-from orca_lerobot.data import schema
+from orca_lerobot import hand, schema
 
 DATASET_TO_SIM = {v: k for k, v in schema.SIM_KEYS.items()}
 

@@ -5,7 +5,7 @@ that ``lerobot-eval --policy.path=policies/<name>``, ``PTPolicy.from_pretrained`
 ``orca-lerobot evaluate`` read it as they read the run; ``loss_curve.csv`` comes along and is
 plotted.  The card (``README.md``) is written from measured things only: the dataset's own
 ``meta/info.json``, the run's ``train_config.json`` and loss curve, and the evaluation that
-``orca_lerobot.teacher.ship`` runs for every shipped policy.
+``orca_lerobot.ship.ppo`` runs for every shipped policy.
 """
 
 from __future__ import annotations
@@ -17,8 +17,8 @@ import math
 import shutil
 from pathlib import Path
 
-from orca_lerobot.eval.evaluate import check_finite_weights
-from orca_lerobot.teacher.ship import CUBES, eval_commands, eval_section, evaluate_cubes, summary_line
+from orca_lerobot.rollout.load import check_finite_weights
+from orca_lerobot.ship.common import CUBES, eval_commands, eval_section, evaluate_cubes, summary_line
 
 PRETRAINED = Path("checkpoints") / "last" / "pretrained_model"
 SENSOR_TITLES = {"joint": "PT-Joint", "motor": "PT-Motor"}

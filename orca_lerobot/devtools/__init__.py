@@ -1,0 +1,1 @@
+"""Tools that check the code itself (not used at run time)."""

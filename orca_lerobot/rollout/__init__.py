@@ -1,0 +1,1 @@
+"""The rollout layer: policy folders as batch policies, the trials and the collection that drive them."""

@@ -1,0 +1,52 @@
+"""What both model cards (PPO and PT) share: the protocol's cube cells, their table and commands."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from orca_lerobot.eval.evaluate import evaluate_policy
+from orca_lerobot.protocol import EvalProtocol
+from orca_lerobot.rollout.trials import format_metrics, mean_pm_std
+from orca_lerobot.sim.metrics import strict_json
+
+CUBES = (55, 65)
+SPEED = 1.5  # rad/s about +z, `orca-lerobot evaluate`'s default
+
+
+def evaluate_cubes(out: Path, trials: int, seconds: float, seed: int) -> dict[int, dict]:
+    """The protocol on each cube, as ``orca-lerobot evaluate`` runs it; written to ``out/eval.json``."""
+    results = {
+        cube: evaluate_policy(
+            out, EvalProtocol(cube_size_mm=cube, trials=trials, seconds=seconds, seed=seed, speed=SPEED), False
+        )
+        for cube in CUBES
+    }
+    (out / "eval.json").write_text(json.dumps(strict_json(results), indent=2, allow_nan=False) + "\n")
+    return results
+
+
+def eval_section(results: dict, trials: int, seconds: float, seed: int) -> list[str]:
+    """The card's evaluation heading and table: one row per cube, mean ± std over the trials."""
+    lines = [
+        f"## Evaluation (simulation; deterministic actions, {trials} trials x {seconds:g} s, +{SPEED:g} rad/s "
+        f"about +z, domain randomization and sensor models on, seed {seed})",
+        "",
+        "| cube | RPM | RA (%) | DFSR (%) | DC |",
+        "|---|---|---|---|---|",
+    ]
+    for cube, r in results.items():
+        lines.append(f"| {cube} mm | " + " | ".join(mean_pm_std(r, k) for k in ("rpm", "ra", "dfsr", "dc")) + " |")
+    return lines
+
+
+def eval_commands(out: Path, trials: int, seconds: float, seed: int) -> list[str]:
+    """The ``orca-lerobot evaluate`` lines that reproduce the table (the lines of a bash block)."""
+    return [
+        f"orca-lerobot evaluate --policy {out} --cube {cube} --trials {trials} --seconds {seconds:g} --seed {seed}"
+        for cube in CUBES
+    ]
+
+
+def summary_line(results: dict) -> str:
+    return "Summary: " + "; ".join(f"{cube} mm: {format_metrics(r)}" for cube, r in results.items())

@@ -1,0 +1,26 @@
+"""``orca-lerobot ship-policy``: a trained run (or two) into ``policies/<name>`` with its card.
+
+One ``--run``: a train-teacher run (ship.ppo) or a train-pt output folder (ship.pt); two: a +z and a
+-z train-teacher run, shipped as the teacher pair (ship.pair).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from orca_lerobot.ship.pair import ship_pair
+from orca_lerobot.ship.ppo import ship_ppo
+from orca_lerobot.ship.pt import is_pt_run, ship_pt
+
+
+def ship(
+    runs: str | Path | list[str | Path], out: str | Path, trials: int = 3, seconds: float = 60.0, seed: int = 0
+) -> Path:
+    runs = [Path(runs)] if isinstance(runs, str | Path) else [Path(r) for r in runs]
+    if len(runs) == 2:
+        return ship_pair(runs, out)
+    if len(runs) != 1:
+        raise ValueError(f"--run: one run, or a +z and a -z run for the teacher pair; got {len(runs)}")
+    if is_pt_run(runs[0]):
+        return ship_pt(runs[0], out, trials=trials, seconds=seconds, seed=seed)
+    return ship_ppo(runs[0], out, trials=trials, seconds=seconds, seed=seed)

@@ -62,21 +62,35 @@ def assert_valid_dataset(root: Path, at_least: int) -> int:
     return len(episodes)
 
 
-@pytest.mark.parametrize(
-    "signals",
-    [(signal.SIGINT, signal.SIGINT), (signal.SIGTERM, signal.SIGINT, signal.SIGTERM)],
-    ids=["sigint-twice", "sigterm-then-more"],
-)
-def test_interrupted_collect_keeps_its_complete_episodes_and_exits_non_zero(random_teacher, tmp_path, signals):
+def test_a_second_ctrl_c_20_ms_after_the_first_keeps_the_complete_episodes(random_teacher, tmp_path):
     root, log = tmp_path / "ds", tmp_path / "collect.log"
     p = start_collect(random_teacher, root, log)
     wait_for_episodes(p, root, 2, log)
-    for s in signals:
-        p.send_signal(s)
-        time.sleep(0.02)  # a user pressing twice
+    p.send_signal(signal.SIGINT)
+    time.sleep(0.02)  # a user pressing twice
+    p.send_signal(signal.SIGINT)
     rc = p.wait(timeout=120)
     out = log.read_text()
-    assert rc != 0 and "interrupted by" in out, out[-3000:]
+    assert rc != 0 and "interrupted by SIGINT" in out, out[-3000:]
+    assert "KeyboardInterrupt" not in out and "Error" not in out.splitlines()[-1], out[-3000:]
+    assert_valid_dataset(root, at_least=2)
+
+
+def test_sigterm_then_signals_throughout_the_finalize_keep_the_complete_episodes(random_teacher, tmp_path):
+    """SIGTERM (timeout, docker stop, Slurm) keeps what SIGINT keeps, and signals arriving every
+    10 ms while the dataset is finalized do not interrupt the write."""
+    root, log = tmp_path / "ds", tmp_path / "collect.log"
+    p = start_collect(random_teacher, root, log)
+    wait_for_episodes(p, root, 2, log)
+    p.send_signal(signal.SIGTERM)
+    deadline = time.time() + 120
+    while p.poll() is None and time.time() < deadline:
+        if "stopping after this step" in log.read_text():
+            p.send_signal(signal.SIGINT)
+        time.sleep(0.01)
+    rc = p.wait(timeout=10)
+    out = log.read_text()
+    assert rc != 0 and "interrupted by SIGTERM" in out and "SIGINT again" in out, out[-3000:]
     assert "KeyboardInterrupt" not in out and "Error" not in out.splitlines()[-1], out[-3000:]
     assert_valid_dataset(root, at_least=2)
 

@@ -43,3 +43,11 @@ class StopSignals:
         for s, handler in self._saved.items():
             signal.signal(s, handler)
         self._saved.clear()
+
+
+def ignore_stop_signals() -> None:
+    """For a process that stops because it was asked to: further SIGINT/SIGTERM would only raise
+    inside the interpreter's exit (atexit callbacks of tqdm, tempfile ...)."""
+    if threading.current_thread() is threading.main_thread():
+        for s in STOP_SIGNALS:
+            signal.signal(s, signal.SIG_IGN)

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import shlex
 import sys
@@ -66,7 +65,7 @@ def cmd_train_teacher(args: argparse.Namespace, rest: list[str]) -> None:
 
 
 def cmd_collect(args: argparse.Namespace, rest: list[str]) -> None:
-    from orca_lerobot.data.collect import CollectConfig, collect
+    from orca_lerobot.rollout.collect import CollectConfig, collect
 
     result = collect(_parse(CollectConfig, args.config, rest), command=args.command_line)
     if result["interrupted"]:
@@ -104,41 +103,34 @@ def cmd_to_schema(args: argparse.Namespace, rest: list[str]) -> None:
 
 
 def cmd_ship_policy(args: argparse.Namespace, rest: list[str]) -> None:
-    from orca_lerobot.teacher.ship import ship
+    from orca_lerobot.ship.run import ship
 
     print(f"shipped: {ship(args.run, args.out, trials=args.trials, seconds=args.seconds, seed=args.seed)}")
 
 
-def check_evaluate_flags(args: argparse.Namespace) -> None:
-    """Refused before anything loads: trials that never run would score DFSR 100%, DC 0."""
-    if args.trials <= 0:
-        raise SystemExit(f"evaluate: --trials must be a positive integer, got {args.trials}")
-    if not (math.isfinite(args.seconds) and args.seconds > 0):
-        raise SystemExit(f"evaluate: --seconds must be finite and > 0, got {args.seconds}")
-    if not (math.isfinite(args.speed) and args.speed > 0):
-        raise SystemExit(
-            f"evaluate: --speed is |omega*| in rad/s, finite and > 0 (the sign is --direction), got {args.speed}"
-        )
-
-
 def cmd_evaluate(args: argparse.Namespace, rest: list[str]) -> None:
     from orca_lerobot.eval.evaluate import evaluate_policy
-    from orca_lerobot.eval.metrics import strict_json
+    from orca_lerobot.protocol import EvalProtocol
 
-    check_evaluate_flags(args)
-    result = evaluate_policy(
-        args.policy,
-        cube_size_mm=args.cube,
-        trials=args.trials,
-        seconds=args.seconds,
-        seed=args.seed,
-        speed=args.speed * (1 if args.direction == "+z" else -1),
-        progress=not args.no_progress,
-    )
+    try:  # refused before anything loads: trials that never run would score DFSR 100%, DC 0
+        protocol = EvalProtocol(
+            cube_size_mm=args.cube,
+            speed=args.speed,
+            direction=args.direction,
+            trials=args.trials,
+            seconds=args.seconds,
+            seed=args.seed,
+            world=args.world,
+            condition=args.condition,
+        )
+    except ValueError as exc:
+        raise SystemExit(f"evaluate: {exc}") from None
+    result = evaluate_policy(args.policy, protocol, progress=not args.no_progress, use_cache=args.cache)
+    text = json.dumps(result, allow_nan=False)
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(strict_json(result), indent=2, allow_nan=False) + "\n")
-    print(json.dumps(strict_json(result), allow_nan=False))
+        Path(args.json).write_text(json.dumps(result, indent=2, allow_nan=False) + "\n")
+    print(text)
 
 
 def cmd_ingest_mcap(args: argparse.Namespace, rest: list[str]) -> None:
@@ -150,7 +142,7 @@ def cmd_ingest_mcap(args: argparse.Namespace, rest: list[str]) -> None:
         out = ingest_mcap(args.bags, args.out, cfg, overwrite=args.overwrite, command=args.command_line)
     except (McapIngestError, DatasetExistsError) as exc:
         raise SystemExit(f"ingest-mcap: {exc}") from None
-    from orca_lerobot.data.writer import read_episode_info
+    from orca_lerobot.data.episode_info import read_episode_info
 
     episodes = read_episode_info(out)
     print(json.dumps({"dataset": str(out), "episodes": len(episodes), "frames": sum(e["length"] for e in episodes)}))
@@ -180,7 +172,8 @@ def cmd_push_dataset(args: argparse.Namespace, rest: list[str]) -> None:
 
 def cmd_aggregate_datasets(args: argparse.Namespace, rest: list[str]) -> None:
     from orca_lerobot.data.aggregate import AggregateError, aggregate
-    from orca_lerobot.data.writer import DatasetExistsError, read_episode_info
+    from orca_lerobot.data.episode_info import read_episode_info
+    from orca_lerobot.data.writer import DatasetExistsError
 
     try:
         out = aggregate(args.sources, args.out, args.repo_id, overwrite=args.overwrite, command=args.command_line)
@@ -228,22 +221,34 @@ def main(argv: list[str] | None = None) -> None:
     p.set_defaults(func=cmd_to_schema)
 
     p = sub.add_parser("ship-policy", help="a PPO or train-pt run -> policies/<name>, evaluated, with its model card")
-    p.add_argument("--run", required=True, help="the run_dir of train-teacher, or the --output_dir of train-pt")
+    p.add_argument(
+        "--run",
+        required=True,
+        action="append",
+        help="the run_dir of train-teacher, or the --output_dir of train-pt; twice (a +z and a -z "
+        "train-teacher run) for the teacher pair",
+    )
     p.add_argument("--out", required=True, help="e.g. policies/teacher")
     p.add_argument("--trials", type=int, default=3)
     p.add_argument("--seconds", type=float, default=60.0)
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(func=cmd_ship_policy)
 
-    p = sub.add_parser("evaluate", help="the paper's protocol: RPM, RA, DFSR, DC (mean ± std)")
-    p.add_argument("--policy", required=True, help="a policy folder (PPO or LeRobot pretrained_model)")
-    p.add_argument("--cube", type=int, default=55, choices=(45, 55, 65))
-    p.add_argument("--trials", type=int, default=3)
-    p.add_argument("--seconds", type=float, default=60.0)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--speed", type=float, default=1.5, help="|omega*| in rad/s, finite and > 0")
-    p.add_argument("--direction", choices=("+z", "-z"), default="+z", help="the sign of the command (-z or +z)")
+    from orca_lerobot.protocol import EvalProtocol
+
+    P = EvalProtocol()
+    p = sub.add_parser("evaluate", help="one cell of the protocol: RPM, RA, DFSR, DC, omega_z with 95% intervals")
+    p.add_argument("--policy", required=True, help="a policy folder (PPO, PPO pair or LeRobot pretrained_model)")
+    p.add_argument("--cube", type=float, default=P.cube_size_mm, help="cube edge in mm, 40-70")
+    p.add_argument("--trials", type=int, default=P.trials)
+    p.add_argument("--seconds", type=float, default=P.seconds)
+    p.add_argument("--seed", type=int, default=P.seed, help="trial i is seeded seed + i (never a training seed)")
+    p.add_argument("--speed", type=float, default=P.speed, help="|omega*| in rad/s, finite and > 0")
+    p.add_argument("--direction", choices=("+z", "-z"), default=P.direction, help="the sign of the command")
+    p.add_argument("--condition", default=P.condition, help="a row of configs/eval/grid.yaml (e.g. cube_65, pushes)")
+    p.add_argument("--world", choices=("sim", "proxy"), default=P.world, help="proxy: orca_sim's mesh hand")
     p.add_argument("--json", help="also write the result here")
+    p.add_argument("--cache", action="store_true", help="read/write the result in reports/evals (the report's cache)")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_evaluate)
 

@@ -14,6 +14,12 @@ which the fast loader replaces), so that NaN, missing statistics, a wrong fps or
 mistyped ``--dataset.root`` stop it with one line naming the folder, not a Hub connection error or
 a reshape error; nothing is written before.  A non-finite loss stops training at that step,
 naming the loss term, before a checkpoint of it is saved.
+
+Under ``accelerate launch --num_processes N`` it trains data-parallel as ``lerobot-train`` does:
+``--batch_size`` is per process (the global batch is ``batch_size x N``); every process draws the
+same permutation and takes its own slice of each global batch, DDP averages the gradients, and the
+logged loss is the mean over processes, so the curve is the one process's at the same global
+batch.  Only the main process writes the output folder.
 """
 
 import csv
@@ -82,8 +88,48 @@ def check_loss(step: int, loss: float, logs: dict | None) -> None:
         )
 
 
-def train(cfg, torch_threads: int | None = None) -> Path:
+def make_accelerator(policy_cfg):
+    """LeRobot's Accelerator for ``lerobot-train``, precision aside: CPU when the policy says so, the
+    scheduler stepped once per optimizer step whatever the world size, and DDP tolerating heads a
+    variant leaves out of the loss (no reconstruction).  Precision is ``torch.autocast`` around the
+    step (``autocast_dtype``), not the Accelerator's process-wide setting."""
     from accelerate import Accelerator
+    from accelerate.utils import DistributedDataParallelKwargs
+
+    return Accelerator(
+        cpu=(policy_cfg.device or "cpu") == "cpu",
+        step_scheduler_with_optimizer=False,
+        kwargs_handlers=[DistributedDataParallelKwargs(find_unused_parameters=True)],
+    )
+
+
+def shard_rows(order: np.ndarray, cursor: int, batch_size: int, rank: int, world: int) -> np.ndarray:
+    """This process's ``batch_size`` rows of the global batch ``order[cursor : cursor + batch_size * world]``:
+    the processes together see exactly the one-process batch at the same global size."""
+    start = cursor + rank * batch_size
+    return order[start : start + batch_size]
+
+
+def mean_over_processes(accelerator, loss: float, logs: dict | None) -> tuple[float, dict]:
+    """The loss and its terms averaged over processes (each holds one slice of the global batch), in one
+    all-reduce; with equal slices and mean losses this is the loss of the whole global batch."""
+    logs = dict(logs or {})
+    if accelerator.num_processes == 1:
+        return loss, logs
+    keys = [k for k, v in logs.items() if isinstance(v, int | float)]
+    t = torch.tensor([loss, *(float(logs[k]) for k in keys)], dtype=torch.float64, device=accelerator.device)
+    t = accelerator.reduce(t, reduction="mean").cpu()
+    logs.update({k: float(v) for k, v in zip(keys, t[1:].tolist(), strict=True)})
+    return float(t[0]), logs
+
+
+def to_device(batch: dict, device: torch.device) -> dict:
+    """The batch's tensors on this process's device (its GPU under accelerate), as accelerate's own
+    dataloader delivers them, so that LeRobot's device step keeps them there."""
+    return {k: v.to(device, non_blocking=True) if isinstance(v, torch.Tensor) else v for k, v in batch.items()}
+
+
+def train(cfg, torch_threads: int | None = None) -> Path:
     from lerobot.common.train_utils import get_step_checkpoint_dir, save_checkpoint, update_last_checkpoint
     from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
     from lerobot.optim.factory import make_optimizer_and_scheduler
@@ -99,52 +145,70 @@ def train(cfg, torch_threads: int | None = None) -> Path:
     if torch_threads:
         torch.set_num_threads(torch_threads)
     if cfg.seed is not None:
-        set_seed(cfg.seed)
+        set_seed(cfg.seed)  # the same on every process: the same initial weights and data order
     out = Path(cfg.output_dir)
     if cfg.resume:
         raise NotImplementedError("train-pt does not resume; start from a checkpoint with --policy.path")
+    accelerator = make_accelerator(cfg.policy)
+    main_process, rank, world = accelerator.is_main_process, accelerator.process_index, accelerator.num_processes
     if out.exists() and any(out.iterdir()):
         raise FileExistsError(f"{out} exists and is not empty: choose another --output_dir")
     check_dataset(cfg.dataset.repo_id, cfg.dataset.root)
+    accelerator.wait_for_everyone()  # every process has checked the output folder before the main one fills it
     meta = LeRobotDatasetMetadata(cfg.dataset.repo_id, root=cfg.dataset.root)
     dataset = FastWindowDataset(
         cfg.dataset.repo_id, cfg.dataset.root, resolve_delta_indices(cfg.policy, meta.features), cfg.dataset.episodes
     )
+    global_batch = cfg.batch_size * world
+    if global_batch > len(dataset):
+        raise TrainDataError(
+            f"--batch_size {cfg.batch_size} x {world} processes = {global_batch} is more than the "
+            f"{len(dataset)} frames of --dataset.root {cfg.dataset.root}"
+        )
+    if main_process and world > 1:
+        state = accelerator.state
+        print(
+            f"train-pt: {world} processes ({state.distributed_type.value}, backend {state.backend}), batch "
+            f"{cfg.batch_size} per process = global batch {global_batch}",
+            flush=True,
+        )
     policy = make_policy(cfg=cfg.policy, ds_meta=dataset.meta)
     kwargs = {} if cfg.policy.pretrained_path else {"dataset_stats": dataset.meta.stats}
     pre, post = make_pre_post_processors(policy_cfg=cfg.policy, pretrained_path=cfg.policy.pretrained_path, **kwargs)
     optimizer, scheduler = make_optimizer_and_scheduler(cfg, policy)
-    accelerator = Accelerator(cpu=True)
     amp = autocast_dtype(cfg.policy)
     policy, optimizer = accelerator.prepare(policy, optimizer)
     metrics = {k: AverageMeter(k, ":.3f") for k in ("loss", "grad_norm", "lr", "update_s", "dataloading_s")}
     tracker = MetricsTracker(cfg.batch_size, dataset.num_frames, dataset.num_episodes, metrics, accelerator=accelerator)
-    out.mkdir(parents=True, exist_ok=True)
-    tb = SummaryWriter(str(out / "tensorboard"))
-    curve = (out / "loss_curve.csv").open("w", newline="")
-    writer: csv.DictWriter | None = None
+    tb, curve, writer = None, None, None
+    if main_process:
+        out.mkdir(parents=True, exist_ok=True)
+        tb = SummaryWriter(str(out / "tensorboard"))
+        curve = (out / "loss_curve.csv").open("w", newline="")
     rng = np.random.default_rng(cfg.seed or 0)
     order = rng.permutation(len(dataset))
     cursor, t0 = 0, time.perf_counter()
-    bar = tqdm(range(1, cfg.steps + 1), desc="train-pt", unit="step")
+    bar = tqdm(range(1, cfg.steps + 1), desc="train-pt", unit="step", disable=not main_process)
     for step in bar:
         t_data = time.perf_counter()
-        if cursor + cfg.batch_size > len(order):  # a new epoch: reshuffle
+        if cursor + global_batch > len(order):  # a new epoch: reshuffle (the same on every process)
             order, cursor = rng.permutation(len(dataset)), 0
-        batch = pre(dataset.batch(order[cursor : cursor + cfg.batch_size]))
-        cursor += cfg.batch_size
+        rows = shard_rows(order, cursor, cfg.batch_size, rank, world)
+        batch = pre(to_device(dataset.batch(rows), accelerator.device))
+        cursor += global_batch
         tracker.dataloading_s = time.perf_counter() - t_data
-        with torch.autocast("cpu", dtype=amp or torch.bfloat16, enabled=amp is not None):
+        with torch.autocast(accelerator.device.type, dtype=amp or torch.bfloat16, enabled=amp is not None):
             tracker, logs = update_policy(
                 tracker, policy, batch, optimizer, cfg.optimizer.grad_clip_norm, accelerator, scheduler
             )
-        check_loss(step, float(tracker.loss.val), logs)
-        if step % max(1, cfg.log_freq) == 0 or step == cfg.steps:
+        loss, logs = mean_over_processes(accelerator, float(tracker.loss.val), logs)
+        check_loss(step, loss, logs)  # the same numbers on every process: all stop together
+        if main_process and (step % max(1, cfg.log_freq) == 0 or step == cfg.steps):
             row = {
                 "step": step,
                 "wall_s": round(time.perf_counter() - t0, 2),
-                "loss": round(tracker.loss.val, 5),
-                **{k: round(float(v), 5) for k, v in (logs or {}).items()},
+                "loss": round(loss, 5),
+                **{k: round(float(v), 5) for k, v in logs.items()},
             }
             for k, v in row.items():
                 if k != "step":
@@ -154,15 +218,17 @@ def train(cfg, torch_threads: int | None = None) -> Path:
                 writer.writeheader()
             writer.writerow(row)
             curve.flush()
-            bar.set_postfix(
-                loss=f"{tracker.loss.val:.4f}", smp_s=f"{cfg.batch_size * step / (time.perf_counter() - t0):.0f}"
-            )
+            bar.set_postfix(loss=f"{loss:.4f}", smp_s=f"{global_batch * step / (time.perf_counter() - t0):.0f}")
         if cfg.save_checkpoint and (step % cfg.save_freq == 0 or step == cfg.steps):
-            ckpt = get_step_checkpoint_dir(out, cfg.steps, step)
-            save_checkpoint(ckpt, step, cfg, accelerator.unwrap_model(policy), optimizer, scheduler, pre, post)
-            update_last_checkpoint(ckpt)
-    curve.close()
-    tb.close()
+            if main_process:
+                ckpt = get_step_checkpoint_dir(out, cfg.steps, step)
+                save_checkpoint(ckpt, step, cfg, accelerator.unwrap_model(policy), optimizer, scheduler, pre, post)
+                update_last_checkpoint(ckpt)
+            accelerator.wait_for_everyone()
+    if main_process:
+        curve.close()
+        tb.close()
+    accelerator.wait_for_everyone()
     logging.info("train-pt done: %s", out)
     return out / "checkpoints" / "last" / "pretrained_model"
 

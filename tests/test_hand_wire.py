@@ -9,9 +9,9 @@ import time
 import numpy as np
 import pytest
 
-from orca_lerobot.robots.orca_hand.emulator import dynamixel as dx
-from orca_lerobot.robots.orca_hand.emulator import emulated_hand
-from orca_lerobot.robots.orca_hand.emulator.encoder_stream import encoder_frame
+from orca_lerobot.emulator import dynamixel as dx
+from orca_lerobot.emulator import emulated_hand
+from orca_lerobot.emulator.encoder_stream import encoder_frame
 
 # ---------------------------------------------------------------------- the protocol, against dynamixel_sdk
 
@@ -117,3 +117,236 @@ def test_encoder_frames_parse_in_orca_cores_codec_with_the_flags_we_set():
     np.testing.assert_array_equal(reading.raw_counts & 0x3FFF, counts)
     assert list(np.flatnonzero(~reading.parity_ok)) == [5]
     assert list(np.flatnonzero(reading.angle_error)) == [2]
+
+
+# ---------------------------------------------------------------------- orca-core and the robot on the emulated hand
+
+MCP = "index_mcp"
+
+
+@pytest.fixture(scope="module")
+def hand():
+    """One emulated hand (its own process) for the tests that leave it as they found it."""
+    with emulated_hand() as emu:
+        yield emu
+
+
+@pytest.fixture
+def fresh_hand():
+    """A hand of its own, for a fault that leaves it broken."""
+    with emulated_hand() as emu:
+        yield emu
+
+
+@pytest.fixture
+def encoder_config(tmp_path):
+    """orca-core's bundled v1 model plus the joint-encoder declaration it lacks."""
+    import shutil
+    from pathlib import Path
+
+    import orca_core
+    from orca_core.hardware.sensing.constants import JOINT_TO_ENCODER_SLOT
+
+    from orca_lerobot import hand as H
+
+    src = Path(orca_core.__file__).parent / "models" / "v1" / "orcahand-right" / "config.yaml"
+    dst = tmp_path / "encoders" / "config.yaml"
+    dst.parent.mkdir()
+    shutil.copy(src, dst)
+    sensed = [n for n, s in zip(H.JOINT_NAMES, H.SENSED_MASK, strict=True) if s and n in JOINT_TO_ENCODER_SLOT]
+    with dst.open("a") as f:
+        f.write(f"\njoint_encoder_joints: [{', '.join(sensed)}]\n")
+    return dst
+
+
+@pytest.fixture
+def make_robot(tmp_path):
+    from orca_lerobot.robots.orca_hand import OrcaHand, OrcaHandConfig
+
+    robots = []
+
+    def make(emu, **overrides):
+        kwargs = dict(
+            id="wire",
+            port=emu.motor_port,
+            encoder_port=emu.encoder_port,
+            calibration_dir=tmp_path,
+            calibration_path=emu.truth_calibration(tmp_path / f"cal{len(robots)}.yaml"),
+            park_s=0.05,
+            watchdog_s=None,
+        )
+        kwargs.update(overrides)
+        robot = OrcaHand(OrcaHandConfig(**kwargs))
+        robots.append(robot)
+        connect = robot.connect
+
+        def connect_logged(*args, **kw):  # what the wire saw, when a connect fails
+            emu.record_instructions(True)
+            try:
+                connect(*args, **kw)
+            except Exception:
+                print("EMULATOR", emu.stats(), emu.record_instructions(False)[:40])
+                raise
+            emu.record_instructions(False)
+
+        robot.connect = connect_logged
+        return robot
+
+    yield make
+    for robot in robots:
+        if robot.is_connected:
+            robot.disconnect()
+
+
+def joints(obs: dict, group: str) -> np.ndarray:
+    from orca_lerobot import hand as H
+    from orca_lerobot.robots import features
+
+    return np.array([obs[features.state_key(group, n)] for n in H.JOINT_NAMES])
+
+
+def act(robot, q: np.ndarray) -> np.ndarray:
+    from orca_lerobot.robots import features
+
+    return features.action_to_vector(robot.send_action(features.vector_to_action(q)))
+
+
+def released(emu) -> bool:
+    return not any(emu.torque_enabled().values())
+
+
+def test_the_robot_connects_observes_and_moves_the_emulated_hand(hand, make_robot):
+    from orca_lerobot import hand as H
+
+    robot = make_robot(hand)
+    robot.connect()
+    obs = robot.get_observation()
+    true_q = hand.joint_positions()
+    # motor_pos is orca-core's map of the shaft angles: the tendon's stretch and dead band, a few degrees
+    np.testing.assert_allclose(joints(obs, "motor_pos"), true_q, atol=np.deg2rad(6))
+    neutral = H.from_orca_degrees(robot.hand.config.neutral_position)
+    np.testing.assert_allclose(joints(obs, "motor_pos"), neutral, atol=np.deg2rad(4))
+    i = H.joint_index(MCP)
+    target = joints(obs, "motor_pos")
+    target[i] += 0.6
+    for _ in range(20):
+        t0 = time.monotonic()
+        act(robot, target)
+        obs = robot.get_observation()
+        time.sleep(max(0.0, 0.05 - (time.monotonic() - t0)))
+    assert hand.joint_positions()[i] == pytest.approx(target[i], abs=np.deg2rad(5))  # the joint got there
+    assert joints(obs, "motor_pos")[i] == pytest.approx(target[i], abs=np.deg2rad(3))
+    before = hand.stats()
+    robot.disconnect()
+    assert released(hand)
+    assert hand.stats()["goal_writes"] > before["goal_writes"]  # parked on the way out
+
+
+def test_with_joint_encoders_the_observation_comes_from_the_encoder_stream(hand, make_robot, encoder_config):
+    from orca_lerobot import hand as H
+
+    robot = make_robot(hand, use_joint_encoders=True, config_path=encoder_config)
+    robot.connect()
+    frames = hand.stats()["encoder_frames"]
+    obs = robot.get_observation()
+    true_q = hand.joint_positions()
+    enc = [H.joint_index(n) for n in robot._encoder_joints]
+    assert len(enc) == 15  # every sensed joint but thumb_pip (no v1 slot in orca-core)
+    # 14-bit counts with the sim's per-hand bias (0.01 rad) and noise: well inside a degree or two
+    np.testing.assert_allclose(joints(obs, "joint_pos")[enc], true_q[enc], atol=np.deg2rad(2.5))
+    assert hand.stats()["encoder_frames"] > frames
+    assert robot.hand.get_loop_stats()["cycles_ok"] > 0  # orca-core's 200 Hz joint loop runs on it
+    robot.disconnect()
+    assert released(hand)
+
+
+# ---------------------------------------------------------------------- faults at the wire
+
+
+def tick(robot, n: int = 1) -> dict:
+    """``n`` 20 Hz ticks holding the pose: an action, then an observation."""
+    obs = None
+    for _ in range(n):
+        t0 = time.monotonic()
+        act(robot, robot.shaper.prev_command)
+        obs = robot.get_observation()
+        time.sleep(max(0.0, 0.05 - (time.monotonic() - t0)))
+    return obs
+
+
+@pytest.mark.parametrize("fault", ["drop_status", "delay_status", "corrupt_crc"])
+def test_one_lost_late_or_corrupt_status_packet_is_retried_and_the_tick_goes_on(hand, make_robot, fault):
+    robot = make_robot(hand)
+    robot.connect()
+    good = tick(robot)
+    if fault == "delay_status":
+        hand.delay_status(0.08)  # after the SDK's 34 ms timeout: it arrives during the next transaction
+    else:
+        getattr(hand, fault)(1)
+    obs = tick(robot, 3)
+    assert robot.is_connected and not robot.is_parked
+    np.testing.assert_allclose(joints(obs, "motor_pos"), joints(good, "motor_pos"), atol=np.deg2rad(2))
+    if fault == "corrupt_crc":
+        assert hand.stats()["per_instruction"]["fast_sync_read"] > 0
+    robot.disconnect()
+
+
+def test_a_motor_with_a_persistent_crc_error_stops_the_robot_naming_it(fresh_hand, make_robot):
+    from orca_lerobot.robots.orca_hand import OrcaHandConnectionError
+
+    robot = make_robot(fresh_hand)
+    robot.connect()
+    tick(robot)
+    fresh_hand.corrupt_crc(-1, motor=7)
+    with pytest.raises(OrcaHandConnectionError, match=r"motor 7 \(ring_mcp\)") as err:
+        tick(robot, 3)
+    assert fresh_hand.motor_port in str(err.value)
+    assert not robot.is_connected and released_but(fresh_hand, 7)
+
+
+def released_but(emu, *motors: int) -> bool:
+    """Every motor but ``motors`` (which no longer answer) has torque off."""
+    return not any(on for m, on in emu.torque_enabled().items() if m not in motors)
+
+
+def test_a_motor_that_stops_answering_parks_the_hand_and_names_the_motor(fresh_hand, make_robot):
+    from orca_lerobot.robots.orca_hand import OrcaHandConnectionError
+
+    robot = make_robot(fresh_hand)
+    robot.connect()
+    tick(robot)
+    fresh_hand.silence(9)
+    with pytest.raises(OrcaHandConnectionError, match=r"motor 9 \(middle_pip\)"):
+        tick(robot, 3)
+    assert not robot.is_connected and released(fresh_hand)
+
+
+def test_an_overload_stops_the_robot_and_orca_cores_fault_policy_reboots_the_motor(fresh_hand, make_robot):
+    from orca_lerobot.robots.orca_hand import OrcaHandConnectionError
+
+    robot = make_robot(fresh_hand)
+    robot.connect()
+    tick(robot)
+    fresh_hand.overload(15)
+    with pytest.raises(OrcaHandConnectionError, match=r"motor 15 \(index_mcp\).*overload"):
+        tick(robot, 3)
+    assert not robot.is_connected and released(fresh_hand)
+    assert fresh_hand.stats()["hardware_errors"] == {15: dx.HW_OVERLOAD}
+    robot.connect()  # orca-core's connect reboots an overloaded motor (check_overload_and_reboot)
+    assert fresh_hand.stats()["reboots"] == {15: 1} and fresh_hand.stats()["hardware_errors"] == {}
+    tick(robot, 2)
+    assert all(fresh_hand.torque_enabled().values())
+    robot.disconnect()
+
+
+def test_the_motor_port_vanishing_mid_episode_stops_the_robot_naming_the_port(fresh_hand, make_robot):
+    from orca_lerobot.robots.orca_hand import OrcaHandConnectionError
+
+    robot = make_robot(fresh_hand)
+    robot.connect()
+    tick(robot)
+    fresh_hand.vanish("motor")
+    t0 = time.monotonic()
+    with pytest.raises(OrcaHandConnectionError, match=fresh_hand.motor_port):
+        tick(robot, 3)
+    assert time.monotonic() - t0 < 5.0 and not robot.is_connected

@@ -368,12 +368,69 @@ class OrcaHand(features.OrcaFeaturesMixin, Robot):
             if fresh:
                 break
         else:
-            raise OrcaHandConnectionError(self.port, "the motor bus stopped answering (cable or power lost?)")
+            raise OrcaHandConnectionError(self.port, f"the motor bus stopped answering{self._silent_motors()}")
+        self._check_hardware_errors()
         deg = hand._motor_to_joint_pos(motor)
         missing = [n for n in H.JOINT_NAMES if deg.get(n) is None]
         if missing:
             raise OrcaCalibrationError(self.port, f"no calibration for {', '.join(missing)} in {self.calibration_path}")
         return deg
+
+    def _silent_motors(self) -> str:
+        """Which motors stopped answering: one ping each, on the way to parking (a read has failed twice)."""
+        hand = self._hand
+        client = hand.motor_client
+        ping = getattr(getattr(client, "packet_handler", None), "ping", None)
+        if ping is None:  # orca-core's mock client: no wire to ask
+            return " (cable or power lost?)"
+        import dynamixel_sdk
+
+        joint_of = hand.config.motor_to_joint_dict
+        silent, corrupt = [], []
+        try:
+            with getattr(client, "_bus_lock", hand._motor_lock):
+                for mid in client.responding_motor_ids():
+                    comm = ping(client.port_handler, mid)[1]
+                    if comm != dynamixel_sdk.COMM_SUCCESS:
+                        (corrupt if comm == dynamixel_sdk.COMM_RX_CORRUPT else silent).append(mid)
+                        client._flush_input_buffer()
+        except Exception as e:  # the port itself is gone
+            return f" ({type(e).__name__}: {e})"
+        if len(silent) == len(client.responding_motor_ids()):
+            return ": no motor answers a ping (cable or power lost?)"
+        named = [f"motor {m} ({joint_of.get(m)}) sends no status packet" for m in silent]
+        named += [f"motor {m} ({joint_of.get(m)}) sends corrupt status packets (CRC)" for m in corrupt]
+        return ": " + "; ".join(named) if named else " (two reads failed; every motor answers a ping now)"
+
+    def _check_hardware_errors(self) -> None:
+        """A motor that latched a hardware error (the Alert bit of its status packets) has dropped its
+        torque: the episode stops naming it.  orca-core's connect reboots an overloaded motor."""
+        client = self._hand.motor_client
+        latched = sorted(getattr(client, "motors_unable_to_move", set)())
+        if not latched:
+            return
+        try:
+            errors = client.read_hardware_errors(latched)
+        except Exception as e:
+            logger.warning("could not read Hardware Error Status of motors %s: %r", latched, e)
+            errors = {}
+        latched = [m for m in latched if errors.get(m) != 0]
+        if not latched:
+            # Alerts from before a reboot (orca-core notes the Alert bit of the reboot's own status
+            # packet): the registers read clear now.
+            client.take_hardware_alerts()
+            return
+        names = {0x01: "input voltage", 0x04: "overheating", 0x08: "motor encoder", 0x10: "electrical shock"}
+        names[0x20] = "overload"
+        joint_of = self._hand.config.motor_to_joint_dict
+        parts = []
+        for m in latched:
+            bits = errors.get(m)
+            what = "a hardware error" if not bits else " + ".join(n for b, n in names.items() if bits & b)
+            parts.append(f"motor {m} ({joint_of.get(m)}) reports {what}" + (f" (0x{bits:02X})" if bits else ""))
+        raise OrcaHandConnectionError(
+            self.port, "; ".join(parts) + ": torque is off there; reconnect (orca-core reboots an overloaded motor)"
+        )
 
     def _read_encoders(self, motor_q: np.ndarray) -> np.ndarray:
         """Joint encoders over the motor estimate.  A joint whose word fails parity or carries the

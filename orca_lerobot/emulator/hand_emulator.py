@@ -17,6 +17,7 @@ port disappears: the pty master closes, the host's next read or write fails as a
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import errno
 import json
@@ -101,10 +102,17 @@ def encoder_slot(joint: str) -> int:
 class HandEmulator:
     """The emulated hand; ``start()`` opens the ports and runs it, ``stop()`` closes everything."""
 
-    def __init__(self, seed: int = 0, cube_size_mm: int | None = 55, baud: int = 3_000_000, encoders: bool = True):
+    def __init__(
+        self,
+        seed: int = 0,
+        cube_size_mm: int | None = 55,
+        baud: int = 3_000_000,
+        encoders: bool = True,
+        hand_contacts: bool = False,
+    ):
         if baud not in BAUD_RATES.values():
             raise ValueError(f"baud {baud} is not a Dynamixel rate ({sorted(BAUD_RATES.values())})")
-        self.physics = HandPhysics(seed=seed, cube_size_mm=cube_size_mm)
+        self.physics = HandPhysics(seed=seed, cube_size_mm=cube_size_mm, hand_contacts=hand_contacts)
         baud_index = next(k for k, v in BAUD_RATES.items() if v == baud)
         self.motors = [Motor(t.motor_id, model_number(t)) for t in self.physics.tx]
         for m in self.motors:
@@ -118,6 +126,8 @@ class HandEmulator:
         self._fds: dict[str, tuple[int, int]] = {}
         self.motor_port = self.encoder_port = ""
         self.frames_sent = 0
+        self.ignored: dict[str, int] = {}  # instructions not answered for a reason of the emulator's
+        self.latencies: collections.deque[float] = collections.deque(maxlen=4096)  # request -> reply (s)
         self._write_lock = threading.Lock()
         self._publish_presents()
 
@@ -183,8 +193,10 @@ class HandEmulator:
     def silence(self, motor: int) -> None:
         """The motor loses power: it stops answering and goes limp."""
         with self.bus.lock:
-            self.motor(motor).offline_until = math.inf
-            self.physics.command(motor - 1, 64, 0, self.motor(motor))
+            m = self.motor(motor)
+            m.offline_until = math.inf
+            m.mem[64] = 0
+            self.physics.command(motor - 1, 64, 0, m)
 
     def overload(self, motor: int) -> None:
         """The motor latches an overload (Hardware Error Status 0x20) as after a sustained stall."""
@@ -229,8 +241,7 @@ class HandEmulator:
 
     def joint_positions(self) -> np.ndarray:
         """The true joint angles (rad, joint-table order)."""
-        with self.physics.lock:
-            return self.physics.q()
+        return self.physics.q_now.copy()
 
     def torque_enabled(self) -> dict[int, bool]:
         with self.bus.lock:
@@ -246,8 +257,15 @@ class HandEmulator:
                 physics_steps=self.physics.steps,
                 physics_lag_steps=self.physics.lag_steps,
                 reboots={m.dxl_id: m.reboots for m in self.motors if m.reboots},
+                ignored=dict(self.ignored),
                 hardware_errors={m.dxl_id: m.hardware_error for m in self.motors if m.hardware_error},
             )
+        lat = np.array(self.latencies) * 1e3
+        out["reply_latency_ms"] = {
+            "p50": float(np.percentile(lat, 50)) if lat.size else None,
+            "p99": float(np.percentile(lat, 99)) if lat.size else None,
+            "max": float(lat.max()) if lat.size else None,
+        }
         return out
 
     def record_instructions(self, on: bool = True) -> list[tuple[str, int, int, int]]:
@@ -298,9 +316,11 @@ class HandEmulator:
 
     def _physics_loop(self) -> None:
         while not self._stop.is_set():
+            steps = self.physics.steps
             self.physics.advance_to(time.monotonic())
-            self._publish_presents()
-            time.sleep(self.physics.dt)
+            if self.physics.steps != steps:
+                self._publish_presents()
+            time.sleep(max(0.0, self.physics.t + self.physics.dt - time.monotonic()))
 
     def _host_baud(self, master: int) -> int | None:
         try:
@@ -320,16 +340,21 @@ class HandEmulator:
             except OSError as e:
                 if e.errno in (errno.EAGAIN, errno.EINTR):
                     continue
+                self.ignored["bus loop ended"] = e.errno
                 return  # the port vanished
+            t_in = time.monotonic()
             self.bus.stats.host_bytes += len(data)
             baud = self._host_baud(master)
             for ins in parser.feed(data):
                 now = time.monotonic()
                 if baud is None or any(BAUD_RATES.get(m.mem[8]) != baud for m in self.motors):
+                    self.ignored[f"baud {baud}"] = self.ignored.get(f"baud {baud}", 0) + 1
                     continue  # a motor at another rate sees noise and stays silent
                 replies = self.bus.handle(ins, now)
                 self._after_instruction(ins)
                 self._send_replies(master, replies)
+                if replies:
+                    self.latencies.append(time.monotonic() - t_in)
             self.bus.stats.crc_errors = parser.crc_errors
 
     def _after_instruction(self, ins) -> None:
@@ -344,9 +369,13 @@ class HandEmulator:
     def _send_replies(self, master: int, replies: list[tuple[int, bytes]]) -> None:
         if not replies:
             return
-        delay_us = 2 * self.motors[0].mem[9]
-        if delay_us:
-            time.sleep(delay_us * 1e-6)  # Return Delay Time before the first reply
+        delay = 2e-6 * self.motors[0].mem[9]  # Return Delay Time before the first reply
+        if delay > 5e-4:
+            time.sleep(delay)
+        else:  # a sleep this short would hand the CPU away for a scheduler tick on a busy machine
+            end = time.perf_counter() + delay
+            while time.perf_counter() < end:
+                pass
         out = bytearray()
         for motor_id, raw in replies:
             with self.bus.lock:
@@ -392,8 +421,7 @@ class HandEmulator:
                     continue
                 parity = self.faults.take_slots(self.faults.parity)
                 angle = self.faults.take_slots(self.faults.angle_error)
-            with self.physics.lock:
-                counts = self.physics.encoder_counts()
+            counts = self.physics.encoder_counts()
             with self._write_lock:
                 if "encoder" not in self._fds:
                     return
@@ -448,11 +476,30 @@ class EmulatorProcess:
             self.stop()
             raise RuntimeError(f"the hand emulator did not start within {timeout:.0f} s")
         self.motor_port, self.encoder_port = self._recv.recv()
+        self._warm_up()
         return self
 
-    def call(self, name: str, *args):
+    def _warm_up(self, budget_s: float = 3.0) -> None:
+        """Ping until the new process answers promptly three times running: a host's first probe
+        (orca-core pings two motors once per rate) must not meet an interpreter still warming up."""
+        import dynamixel_sdk
+
+        baud = self._kwargs.get("baud", 3_000_000)
+        handler, packets = dynamixel_sdk.PortHandler(self.motor_port), dynamixel_sdk.PacketHandler(2.0)
+        if not (handler.openPort() and handler.setBaudRate(baud)):
+            return
+        try:
+            prompt, deadline = 0, time.monotonic() + budget_s
+            while prompt < 3 and time.monotonic() < deadline:
+                t0 = time.monotonic()
+                ok = packets.ping(handler, 1)[1] == dynamixel_sdk.COMM_SUCCESS
+                prompt = prompt + 1 if ok and time.monotonic() - t0 < 0.005 else 0
+        finally:
+            handler.closePort()
+
+    def call(self, name: str, *args, **kwargs):
         with self._lock:
-            self._send.send((name, args))
+            self._send.send((name, args, kwargs))
             status, value = self._recv.recv()
         if status == "error":
             raise RuntimeError(f"hand emulator {name}: {value}")
@@ -460,7 +507,7 @@ class EmulatorProcess:
 
     def __getattr__(self, name: str):
         if name in REMOTE:
-            return lambda *args: self.call(name, *args)
+            return lambda *args, **kwargs: self.call(name, *args, **kwargs)
         raise AttributeError(name)
 
     def stop(self) -> None:
@@ -468,7 +515,7 @@ class EmulatorProcess:
         if proc is None:
             return
         with contextlib.suppress(OSError, EOFError):
-            self._send.send(("stop", ()))
+            self._send.send(("stop", (), {}))
         try:
             proc.wait(timeout=5.0)
         except subprocess.TimeoutExpired:

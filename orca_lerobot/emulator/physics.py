@@ -19,8 +19,8 @@ count inside [0, 2 pi)) never move a reading by a turn.
 
 from __future__ import annotations
 
+import collections
 import math
-import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -45,7 +45,7 @@ TENSIONED = MotorEncoderConfig(backlash_range=(0.0, 0.02), hysteresis_range=(0.0
 SERVO_GAIN = 20.0  # N m per joint rad of shaft error: a Dynamixel's position loop, seen at the joint
 WRIST_SERVO_GAIN = 100.0
 WRIST_BELT_STIFFNESS = 50.0  # N m / rad: the XC430 drives the wrist through a belt, not a tendon
-SUBSTEPS = 4  # physics at PHYSICS_DT / 4 (480 Hz): a servo sampled faster than orca-core's 200 Hz loop
+SUBSTEPS = 2  # physics at PHYSICS_DT / 2 (240 Hz): the servo sampled faster than orca-core's 200 Hz loop
 
 
 def orca_v1_config() -> dict:
@@ -86,8 +86,11 @@ def draw_transmissions(seed: int) -> list[Transmission]:
 class HandPhysics:
     """MuJoCo hand + servo model; ``advance_to(t)`` steps it to wall-clock time ``t``."""
 
-    def __init__(self, seed: int = 0, cube_size_mm: int | None = 55):
-        self.model = m = build_model(ModelConfig(cube_size_mm=cube_size_mm))
+    def __init__(self, seed: int = 0, cube_size_mm: int | None = 55, hand_contacts: bool = False):
+        # Finger-finger contacts off by default: at orca-core's neutral pose the sim's fitted capsules
+        # of index, middle and ring interpenetrate (up to 6 mm), so their servos would press each
+        # other and never meet orca-core's arrival check; the real fingers clear each other there.
+        self.model = m = build_model(ModelConfig(cube_size_mm=cube_size_mm, hand_contacts=hand_contacts))
         m.opt.timestep = PHYSICS_DT / SUBSTEPS
         self.dt = m.opt.timestep
         # Goals beyond the joint range press the hard stop: the servo's target is not the ROM.
@@ -133,7 +136,8 @@ class HandPhysics:
         self._tau = np.zeros(self.model.nu)
         self._qd = np.zeros(self.model.nu)
         self._presents_step = 0
-        self.lock = threading.Lock()
+        self._pending: collections.deque = collections.deque()  # register writes not yet applied
+        self.q_now = self.q()  # the latest joint angles, for readers on other threads
         self.t = time.monotonic()
         self.steps = 0
         self.lag_steps = 0  # steps skipped because the thread fell behind wall-clock time
@@ -157,63 +161,58 @@ class HandPhysics:
 
     # ------------------------------------------------------------------ servo commands
     def command(self, index: int, address: int, value: int, motor: Motor) -> None:
-        """A register write's physical effect (bus thread; caller holds the bus lock)."""
-        with self.lock:
-            if address == -1:  # reboot: RAM defaults, torque off, multi-turn count restarted
-                self.torque[index] = False
-                self.mode[index] = motor.mem[11]
-                self.goal_current[index] = motor.peek(102) if self.has_current[index] else MAX_CURRENT_MA
-                self.goal_pwm[index] = motor.peek(100)
-                self.profile_vel[index] = 0.0
-                theta = self.theta()[index] + self.turn_offset[index]
-                self.turn_offset[index] = 2 * math.pi * math.floor(theta / (2 * math.pi))
-            elif address == 64:
-                if value and not self.torque[index]:  # torque on holds where the shaft is
-                    self.goal[index] = self.traj[index] = self.theta()[index]
-                    motor.poke(116, int(round(self.goal[index] / POS_SCALE)))
-                self.torque[index] = bool(value)
-            elif address == 116:
-                self.goal[index] = value * POS_SCALE
-                if self.profile_vel[index] == 0:
-                    self.traj[index] = self.goal[index]
-            elif address == 11:
-                self.mode[index] = value
-            elif address == 102:
-                self.goal_current[index] = abs(value)
-            elif address == 100:
-                self.goal_pwm[index] = abs(value)
-            elif address == 104:
-                self.goal_vel[index] = value * VEL_SCALE
-            elif address == 112:
-                self.profile_vel[index] = value * VEL_SCALE
+        """A register write's physical effect, queued for the physics thread (the bus thread never
+        waits for a physics step: a Dynamixel answers a write before its motor has moved)."""
+        self._pending.append((index, address, value, motor))
 
-    def release_all(self) -> None:
-        """Power lost on the chain: every motor limp."""
-        with self.lock:
-            self.torque[:] = False
+    def _apply(self, index: int, address: int, value: int, motor: Motor) -> None:
+        if address == -1:  # reboot: RAM defaults, torque off, multi-turn count restarted
+            self.torque[index] = False
+            self.mode[index] = motor.mem[11]
+            self.goal_current[index] = motor.peek(102) if self.has_current[index] else MAX_CURRENT_MA
+            self.goal_pwm[index] = motor.peek(100)
+            self.profile_vel[index] = 0.0
+            theta = self.theta()[index] + self.turn_offset[index]
+            self.turn_offset[index] = 2 * math.pi * math.floor(theta / (2 * math.pi))
+        elif address == 64:
+            if value and not self.torque[index]:  # torque on holds where the shaft is
+                self.goal[index] = self.traj[index] = self.theta()[index]
+                motor.poke(116, int(round(self.goal[index] / POS_SCALE)))
+            self.torque[index] = bool(value)
+        elif address == 116:
+            self.goal[index] = value * POS_SCALE
+            if self.profile_vel[index] == 0:
+                self.traj[index] = self.goal[index]
+        elif address == 11:
+            self.mode[index] = value
+        elif address == 102:
+            self.goal_current[index] = abs(value)
+        elif address == 100:
+            self.goal_pwm[index] = abs(value)
+        elif address == 104:
+            self.goal_vel[index] = value * VEL_SCALE
+        elif address == 112:
+            self.profile_vel[index] = value * VEL_SCALE
 
     # ------------------------------------------------------------------ stepping
     def _step(self) -> None:
-        with self.lock:
-            self._step_locked()
-
-    def _step_locked(self) -> None:
+        while self._pending:
+            self._apply(*self._pending.popleft())
         m, d = self.model, self.data
         n = len(self.tx)
         j = self.joint_of
         q = d.qpos[self.qadr]
-        if True:
-            gap = self.goal - self.traj
-            limit = self.profile_vel * self.dt
-            moving = self.profile_vel > 0
-            self.traj = np.where(moving, self.traj + np.clip(gap, -limit, limit), self.goal)
-            velocity_mode = self.mode == 1
-            self.traj = np.where(velocity_mode, self.traj + self.goal_vel * self.dt, self.traj)
-            target = self.joint_target(self.traj)
-            frac = np.where(self.has_current & (self.mode == 5), self.goal_current / MAX_CURRENT_MA, 1.0)
-            frac = np.minimum(frac, self.goal_pwm / 885.0)
-            tau_lim = np.where(self.torque, self.force_limit[j] * np.clip(frac, 0.0, 1.0), 0.0)
-            current_mode = self.mode == 0
+        gap = self.goal - self.traj
+        limit = self.profile_vel * self.dt
+        moving = self.profile_vel > 0
+        self.traj = np.where(moving, self.traj + np.clip(gap, -limit, limit), self.goal)
+        velocity_mode = self.mode == 1
+        self.traj = np.where(velocity_mode, self.traj + self.goal_vel * self.dt, self.traj)
+        target = self.joint_target(self.traj)
+        frac = np.where(self.has_current & (self.mode == 5), self.goal_current / MAX_CURRENT_MA, 1.0)
+        frac = np.minimum(frac, self.goal_pwm / 885.0)
+        tau_lim = np.where(self.torque, self.force_limit[j] * np.clip(frac, 0.0, 1.0), 0.0)
+        current_mode = self.mode == 0
         ctrl = np.zeros(n)
         # The servo is stiff on its own shaft (gain SERVO_GAIN); the joint's compliance is the
         # tendon's (stiffness k): solved implicitly, tau = K (target - e0 - tau / k).
@@ -237,10 +236,11 @@ class HandPhysics:
         tau = d.actuator_force.copy()
         est, _ = self.motor_enc.read(q[None], qd[None], tau[None], self.rngs)
         self.m_est = est[0]
+        self.q_now = q
         self._tau, self._qd = tau, qd
         self.steps += 1
 
-    def advance_to(self, t: float, max_steps: int = 48) -> None:
+    def advance_to(self, t: float, max_steps: int = 8) -> None:
         """Step until the simulated clock reaches ``t``; a thread that fell far behind skips time."""
         due = int((t - self.t) / self.dt)
         if due > max_steps:
@@ -283,7 +283,7 @@ class HandPhysics:
             JOINT_TO_ENCODER_SLOT,
         )
 
-        pos, _ = self.joint_enc.read(self.q()[None], self._enc_rngs)
+        pos, _ = self.joint_enc.read(self.q_now[None], self._enc_rngs)
         counts = np.zeros(17, dtype=np.int64)
         for t in self.tx:
             if t.joint == "wrist":

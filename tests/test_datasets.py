@@ -15,8 +15,9 @@ import pyarrow.parquet as pq
 import pytest
 
 from orca_lerobot import cli, schema
+from orca_lerobot.data.episode_info import read_episode_info
 from orca_lerobot.data.validate import validate_dataset
-from orca_lerobot.data.writer import OrcaDatasetWriter, partial_path, read_episode_info
+from orca_lerobot.data.writer import OrcaDatasetWriter, partial_path
 
 REPO = Path(__file__).resolve().parents[1]
 DATA = "data/chunk-000/file-000.parquet"

@@ -19,8 +19,9 @@ import pyarrow.parquet as pq
 import pytest
 
 from orca_lerobot.data.destination import JOURNAL, journal_episodes
+from orca_lerobot.data.episode_info import read_episode_info
 from orca_lerobot.data.validate import validate_dataset
-from orca_lerobot.data.writer import partial_path, read_episode_info
+from orca_lerobot.data.writer import partial_path
 
 CLI = str(Path(sys.executable).parent / "orca-lerobot")
 DATA = "data/chunk-000/file-000.parquet"

@@ -81,7 +81,7 @@ def train_student(cfg: DemoConfig) -> tuple[Path, str]:
         f"--save_freq={cfg.train_steps}",
         f"--log_freq={max(1, cfg.train_steps // 30)}",
         "--policy.optimizer_lr=1e-5",  # the paper's lr: a fine-tune of the shipped student on 32 episodes
-        "--policy.use_amp=true",  # bf16 autocast (AMX), as configs/pt/pt_joint_cpu.yaml
+        "--policy.use_amp=true",  # bf16 autocast (AMX), as configs/pt/budgets/cpu.yaml
         f"--seed={cfg.seed}",
     ]
     train_pt(args)

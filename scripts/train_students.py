@@ -1,17 +1,22 @@
-"""Train every PT student of the report with ``orca-lerobot train-pt`` and ship each to ``policies/<name>``.
+"""Train every PT variant (``configs/pt/<name>.yaml``) over training seeds with ``orca-lerobot train-pt``.
 
-For each name (default: every PT student in ``orca_lerobot.eval.tables.POLICY_SPECS``) it runs
-``train-pt`` in a subprocess on the base settings of ``--config`` (``configs/pt/pt_joint_cpu.yaml``:
-the 2-core CPU budget) with the variant's flags (``pt_train_flags``) into ``outputs/train/<name>``
-(its log beside it, ``outputs/train/<name>.log``), then ``ship-policy``: the folder, its loss plot,
-the evaluation on the 55 and 65 mm cubes and its model card.  A name whose
-``policies/<name>/model.safetensors`` exists is skipped unless ``--overwrite``; a finished run that
-this script made with the same train-pt arguments (the first line of its log) is shipped without
-training it again.  Any other ``--key=value`` is passed to train-pt as is (e.g.
-``--policy.use_amp=true``).
+Each variant file is the single definition of a student of Tables I-III; this script runs
+``train-pt --config_path=configs/pt/<name>.yaml`` with the CPU budget of ``--budget``
+(``configs/pt/budgets/cpu.yaml``: steps, batch, lr, bf16, as flags on top of the file), one
+subprocess per (variant, seed), into ``outputs/train/<name>_s<seed>`` (its log beside it,
+``outputs/train/<name>_s<seed>.log``).  The seed-0 runs of the ``--ship`` names (PT-Joint and
+PT-Motor) are shipped to ``policies/<name>`` (``ship-policy``: the folder, its loss plot, the
+evaluation and its model card); every other run stays under ``outputs/`` (out of git).
 
-    python scripts/train_students.py                       # all of them (make students)
-    python scripts/train_students.py --names pt_joint pt_motor --steps 3000
+A shipped name (``policies/<name>/model.safetensors``) is not retrained unless ``--overwrite``; a
+finished run that this script made with the same train-pt arguments (the first line of its log) is
+reused; any other non-empty run folder is refused before any work.  ``--overwrite`` removes only
+folders this script or train-pt wrote.  Any other ``--key=value`` is passed to train-pt as is
+(e.g. ``--policy.use_amp=false``); ``--dry-run`` prints the plan and the commands and trains nothing.
+
+    python scripts/train_students.py                                   # every variant, seed 0 (make students)
+    python scripts/train_students.py --names pt_joint pt_motor --seeds 0 1 2 --steps 3000
+    python scripts/train_students.py --seeds 0 1 2 --dry-run
 """
 
 from __future__ import annotations
@@ -28,54 +33,79 @@ from pathlib import Path
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
-from orca_lerobot.eval.tables import POLICY_SPECS, pt_train_flags  # noqa: E402
+from orca_lerobot.student.variants import (  # noqa: E402
+    CONFIG_DIR,
+    CPU_BUDGET,
+    SHIPPED,
+    budget_flags,
+    dataset_of,
+    read_budget,
+    read_variant,
+    variant_files,
+)
 
-PT_NAMES = [n for n, spec in POLICY_SPECS.items() if spec["kind"] == "pt"]
-DEFAULT_CONFIG = "configs/pt/pt_joint_cpu.yaml"
+PT_NAMES = list(variant_files())
+
+
+def _rel(path: Path) -> str:
+    """Relative to the working directory where it lies inside it (``make students`` runs in the repo), so
+    that the commands and their logs read the same on any checkout; absolute otherwise."""
+    path = Path(path).resolve()
+    try:
+        return str(path.relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
 
 
 def parse(argv: list[str] | None) -> tuple[argparse.Namespace, list[str]]:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--names", nargs="+", choices=PT_NAMES, default=PT_NAMES, metavar="NAME", help=", ".join(PT_NAMES))
-    p.add_argument("--config", default=DEFAULT_CONFIG, help="train-pt base config (--config_path)")
-    p.add_argument("--dataset-root", help="default: the config's dataset.root")
-    p.add_argument("--repo-id", help="default: the config's dataset.repo_id")
-    p.add_argument("--steps", type=int, help="default: the config's steps")
-    p.add_argument("--batch-size", type=int, help="default: the config's batch_size")
-    p.add_argument("--lr", type=float, help="default: the config's policy.optimizer_lr")
-    p.add_argument("--seed", type=int, default=0, help="training seed")
-    p.add_argument("--train-root", default="outputs/train", help="train-pt output folders: <train-root>/<name>")
+    p.add_argument("--seeds", nargs="+", type=int, default=[0], metavar="SEED", help="training seeds (default: 0)")
+    p.add_argument("--budget", default=_rel(CPU_BUDGET), help="train-pt budget values, given as flags")
+    p.add_argument("--dataset-root", help="default: each variant file's dataset.root")
+    p.add_argument("--repo-id", help="default: each variant file's dataset.repo_id")
+    p.add_argument("--steps", type=int, help="default: the budget's steps")
+    p.add_argument("--batch-size", type=int, help="default: the budget's batch_size (per process)")
+    p.add_argument("--lr", type=float, help="default: the budget's policy.optimizer_lr")
+    p.add_argument("--train-root", default="outputs/train", help="train-pt output folders: <train-root>/<name>_s<seed>")
     p.add_argument("--policies", default="policies", help="shipped folders: <policies>/<name>")
+    p.add_argument(
+        "--ship", nargs="*", choices=PT_NAMES, default=list(SHIPPED), metavar="NAME", help="seed 0 of these ships"
+    )
     p.add_argument("--trials", type=int, default=3, help="evaluation trials per cube (ship-policy)")
     p.add_argument("--seconds", type=float, default=60.0, help="seconds per evaluation trial (ship-policy)")
     p.add_argument("--eval-seed", type=int, default=0, help="evaluation seed (ship-policy)")
-    p.add_argument("--overwrite", action="store_true", help="retrain and reship names already shipped")
+    p.add_argument("--overwrite", action="store_true", help="retrain and reship what exists")
+    p.add_argument("--dry-run", action="store_true", help="print the plan and the train-pt commands, train nothing")
     args, extra = p.parse_known_args(argv)
     bad = [a for a in extra if not a.startswith("--")]
     if bad:
         p.error(f"unrecognized arguments: {' '.join(bad)}")
-    return fill_defaults(args, p), extra
+    if len(set(args.seeds)) != len(args.seeds):
+        p.error(f"--seeds: a seed is given twice: {args.seeds}")
+    try:
+        args.budget_values = read_budget(args.budget)
+    except ValueError as exc:
+        p.error(str(exc))
+    for key, value in {"steps": args.steps, "batch_size": args.batch_size, "policy.optimizer_lr": args.lr}.items():
+        if value is not None:
+            args.budget_values[key] = value
+    return args, extra
 
 
-def fill_defaults(args: argparse.Namespace, p: argparse.ArgumentParser) -> argparse.Namespace:
-    import yaml
+def run_name(name: str, seed: int) -> str:
+    return f"{name}_s{seed}"
 
-    if not Path(args.config).is_file():
-        p.error(f"config file not found: {args.config}")
-    base = yaml.safe_load(Path(args.config).read_text()) or {}
-    ds, pol = base.get("dataset", {}), base.get("policy", {})
-    for key, value in {
-        "dataset_root": ds.get("root"),
-        "repo_id": ds.get("repo_id"),
-        "steps": base.get("steps"),
-        "batch_size": base.get("batch_size"),
-        "lr": pol.get("optimizer_lr"),
-    }.items():
-        if getattr(args, key) is None:
-            if value is None:
-                p.error(f"--{key.replace('_', '-')} is not set and {args.config} has no value for it")
-            setattr(args, key, value)
-    return args
+
+def dataset(name: str, args: argparse.Namespace) -> tuple[str, str]:
+    """(repo_id, root) a variant trains on: the flags, else its file's dataset block."""
+    repo_id, root = dataset_of(CONFIG_DIR / f"{name}.yaml")
+    repo_id, root = args.repo_id or repo_id, args.dataset_root or root
+    if not (repo_id and root):
+        raise SystemExit(
+            f"train_students: {CONFIG_DIR / name}.yaml has no dataset.repo_id/root; pass --repo-id/--dataset-root"
+        )
+    return repo_id, root
 
 
 def check_dataset(root: str | Path) -> None:
@@ -83,83 +113,105 @@ def check_dataset(root: str | Path) -> None:
     if not root.is_dir():
         raise SystemExit(
             f"train_students: dataset root {root} does not exist: collect it first "
-            "(orca-lerobot collect --config datasets/recipes/teacher_55mm.yaml) or pass --dataset-root"
+            "(orca-lerobot distill --config configs/distill/pt_joint.yaml, or orca-lerobot collect) "
+            "or pass --dataset-root"
         )
     if not (root / "meta" / "info.json").is_file():
         raise SystemExit(f"train_students: dataset root {root} has no meta/info.json: not a LeRobot dataset")
 
 
-def train_args(name: str, args: argparse.Namespace, extra: list[str]) -> list[str]:
-    """The ``orca-lerobot train-pt`` arguments that make ``<train-root>/<name>``."""
+def train_args(name: str, seed: int, args: argparse.Namespace, extra: list[str]) -> list[str]:
+    """The ``orca-lerobot train-pt`` arguments that make ``<train-root>/<name>_s<seed>``."""
+    repo_id, root = dataset(name, args)
     return [
-        f"--config_path={args.config}",
-        *pt_train_flags(name),
-        f"--dataset.repo_id={args.repo_id}",
-        f"--dataset.root={args.dataset_root}",
-        f"--steps={args.steps}",
-        f"--batch_size={args.batch_size}",
-        f"--policy.optimizer_lr={args.lr:g}",
-        f"--seed={args.seed}",
-        f"--output_dir={Path(args.train_root) / name}",
-        f"--job_name={name}",
+        f"--config_path={_rel(CONFIG_DIR / f'{name}.yaml')}",
+        *budget_flags(args.budget_values),
+        f"--dataset.repo_id={repo_id}",
+        f"--dataset.root={root}",
+        f"--seed={seed}",
+        f"--output_dir={Path(args.train_root) / run_name(name, seed)}",
+        f"--job_name={run_name(name, seed)}",
         *extra,
     ]
 
 
-def train_command(name: str, args: argparse.Namespace, extra: list[str]) -> list[str]:
-    return [sys.executable, "-m", "orca_lerobot.cli", "train-pt", *train_args(name, args, extra)]
+def train_command(name: str, seed: int, args: argparse.Namespace, extra: list[str]) -> list[str]:
+    return [sys.executable, "-m", "orca_lerobot.cli", "train-pt", *train_args(name, seed, args, extra)]
 
 
-def finished_as_asked(run: Path, name: str, args: argparse.Namespace, extra: list[str]) -> bool:
+def log_path(run: Path) -> Path:
+    return run.parent / f"{run.name}.log"
+
+
+def finished_as_asked(run: Path, name: str, seed: int, args: argparse.Namespace, extra: list[str]) -> bool:
     """Whether ``run`` is a finished run that this script made with these train-pt arguments (its log's first line)."""
-    last, log = run / "checkpoints" / "last", run.parent / f"{run.name}.log"
+    last, log = run / "checkpoints" / "last", log_path(run)
     step, cfg = last / "training_state" / "training_step.json", last / "pretrained_model" / "train_config.json"
     if not (step.is_file() and cfg.is_file() and log.is_file()):
         return False
     with log.open() as f:
         first = f.readline().rstrip("\n")
     finished = json.loads(step.read_text())["step"] == json.loads(cfg.read_text()).get("steps")
-    expected = train_args(name, args, extra)
-    prefix = len(train_command(name, args, extra)) - len(expected)  # interpreter, -m, module, train-pt
+    expected = train_args(name, seed, args, extra)
+    prefix = len(train_command(name, seed, args, extra)) - len(expected)  # interpreter, -m, module, train-pt
     return finished and shlex.split(first)[prefix:] == expected
 
 
-def plan(args: argparse.Namespace, extra: list[str]) -> dict[str, str]:
-    """{name: skip | ship | train}; refuses (before any work) a run folder it would have to overwrite."""
+def is_train_pt_run(run: Path) -> bool:
+    """A folder train-pt wrote (its curve or its checkpoints), the only kind --overwrite removes."""
+    return run.is_dir() and ((run / "loss_curve.csv").is_file() or (run / "checkpoints").is_dir())
+
+
+def ships(name: str, seed: int, args: argparse.Namespace) -> bool:
+    return seed == 0 and name in args.ship
+
+
+def plan(args: argparse.Namespace, extra: list[str]) -> dict[tuple[str, int], str]:
+    """{(name, seed): skip | reuse | train}; refuses (before any work) a folder it would have to overwrite."""
     todo, blocked = {}, []
     for name in args.names:
-        run, shipped = Path(args.train_root) / name, Path(args.policies) / name
-        if (shipped / "model.safetensors").exists() and not args.overwrite:
-            todo[name] = "skip"
-        elif run.exists() and any(run.iterdir()) and not args.overwrite:
-            if finished_as_asked(run, name, args, extra):
-                todo[name] = "ship"
+        for seed in args.seeds:
+            run, shipped = Path(args.train_root) / run_name(name, seed), Path(args.policies) / name
+            busy = run.exists() and any(run.iterdir())
+            if ships(name, seed, args) and (shipped / "model.safetensors").exists() and not args.overwrite:
+                todo[(name, seed)] = "skip"
+            elif busy and not args.overwrite:
+                if finished_as_asked(run, name, seed, args, extra):
+                    todo[(name, seed)] = "reuse"
+                else:
+                    blocked.append(f"{run} (an unfinished run or other settings)")
+            elif busy and not is_train_pt_run(run):
+                blocked.append(f"{run} (not a train-pt output: --overwrite does not remove it)")
             else:
-                blocked.append(str(run))
-        else:
-            todo[name] = "train"
+                todo[(name, seed)] = "train"
     if blocked:
-        raise SystemExit(
-            "train_students: these train-pt folders hold an unfinished run or one made with other settings; "
-            f"remove them or pass --overwrite: {', '.join(blocked)}"
-        )
+        raise SystemExit(f"train_students: remove these yourself or pass --overwrite: {'; '.join(blocked)}")
     return todo
 
 
-def train(name: str, args: argparse.Namespace, extra: list[str]) -> Path:
-    run = Path(args.train_root) / name
-    shutil.rmtree(run, ignore_errors=True)
+def train(name: str, seed: int, args: argparse.Namespace, extra: list[str]) -> Path:
+    run = Path(args.train_root) / run_name(name, seed)
+    if run.exists() and is_train_pt_run(run):  # plan() refused anything else
+        shutil.rmtree(run)
     run.parent.mkdir(parents=True, exist_ok=True)
-    log = run.parent / f"{name}.log"
-    cmd = train_command(name, args, extra)
+    log = log_path(run)
+    cmd = train_command(name, seed, args, extra)
     with log.open("w") as f:
         f.write(shlex.join(cmd) + "\n")
         f.flush()
         r = subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT, env={**os.environ, "HF_HUB_OFFLINE": "1"})
     if r.returncode != 0:
         tail = "".join(log.read_text().splitlines(keepends=True)[-20:])
-        raise RuntimeError(f"train-pt failed for {name} (exit {r.returncode}; log {log}):\n{tail}")
+        raise RuntimeError(f"train-pt failed for {run.name} (exit {r.returncode}; log {log}):\n{tail}")
     return run
+
+
+def run_summary(run: Path) -> dict:
+    """Steps and final loss of an unshipped run, from its loss curve."""
+    from orca_lerobot.ship.pt import read_curve
+
+    rows = read_curve(run / "loss_curve.csv") if (run / "loss_curve.csv").is_file() else []
+    return {"steps": int(rows[-1]["step"]) if rows else None, "loss": float(rows[-1]["loss"]) if rows else None}
 
 
 def _num(x: float | None, fmt: str = ".2f") -> str:
@@ -167,7 +219,7 @@ def _num(x: float | None, fmt: str = ".2f") -> str:
 
 
 def summary_table(rows: dict[str, dict]) -> str:
-    lines = ["| name | status | steps | final loss | 55 mm RPM | 65 mm RPM |", "|---|---|---|---|---|---|"]
+    lines = ["| run | status | steps | final loss | 55 mm RPM | 65 mm RPM |", "|---|---|---|---|---|---|"]
     for name, r in rows.items():
         rpm = [
             f"{_num(r.get(f'rpm_{c}'))} ± {_num(r.get(f'rpm_{c}_std'))}" if r.get(f"rpm_{c}") is not None else "—"
@@ -179,6 +231,15 @@ def summary_table(rows: dict[str, dict]) -> str:
     return "\n".join(lines)
 
 
+def dry_run(todo: dict[tuple[str, int], str], args: argparse.Namespace, extra: list[str]) -> int:
+    for (name, seed), action in todo.items():
+        where = f" -> {Path(args.policies) / name}" if ships(name, seed, args) else ""
+        print(f"# {run_name(name, seed)}: {action}{where}  ({read_variant(CONFIG_DIR / f'{name}.yaml')})")
+        if action == "train":
+            print(shlex.join(train_command(name, seed, args, extra)))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     from tqdm import tqdm
 
@@ -186,29 +247,37 @@ def main(argv: list[str] | None = None) -> int:
     from orca_lerobot.ship.run import ship
 
     args, extra = parse(argv)
-    check_dataset(args.dataset_root)
     todo = plan(args, extra)
+    if args.dry_run:
+        return dry_run(todo, args, extra)
+    for root in sorted({dataset(name, args)[1] for name, _ in todo}):
+        check_dataset(root)
     rows: dict[str, dict] = {}
-    bar = tqdm(todo.items(), desc="students", unit="variant")
-    for name, action in bar:
-        run, shipped = Path(args.train_root) / name, Path(args.policies) / name
+    bar = tqdm(todo.items(), desc="students", unit="run")
+    for (name, seed), action in bar:
+        run, shipped = Path(args.train_root) / run_name(name, seed), Path(args.policies) / name
         try:
             if action == "train":
-                bar.set_postfix_str(f"{name}: training (log {run.parent / (name + '.log')})")
-                train(name, args, extra)
-            if action in ("train", "ship"):
-                bar.set_postfix_str(f"{name}: evaluating")
-                if args.overwrite:
-                    shutil.rmtree(shipped, ignore_errors=True)
+                bar.set_postfix_str(f"{run.name}: training (log {log_path(run)})")
+                train(name, seed, args, extra)
+            if action in ("train", "reuse") and ships(name, seed, args):
+                bar.set_postfix_str(f"{run.name}: evaluating")
+                if args.overwrite and (shipped / "config.json").is_file():  # a shipped policy folder
+                    shutil.rmtree(shipped)
                 ship(run, shipped, trials=args.trials, seconds=args.seconds, seed=args.eval_seed)
-            status = {"skip": "skipped (shipped)", "ship": "shipped (run reused)", "train": "trained, shipped"}[action]
-            rows[name] = {"status": status, **shipped_summary(shipped)}
-        except Exception as exc:  # one variant failing does not stop the others
-            tqdm.write(f"{name}: FAILED: {exc}")
-            rows[name] = {"status": "failed"}
+            if ships(name, seed, args):
+                status = {"skip": "skipped (shipped)", "reuse": "shipped (run reused)", "train": "trained, shipped"}
+                rows[run.name] = {"status": status[action], **shipped_summary(shipped)}
+            else:
+                rows[run.name] = {"status": {"reuse": "reused", "train": "trained"}[action], **run_summary(run)}
+        except Exception as exc:  # one run failing does not stop the others
+            tqdm.write(f"{run.name}: FAILED: {exc}")
+            rows[run.name] = {"status": "failed"}
     bar.close()
     print(summary_table(rows))
-    print(f"policies: {', '.join(str(Path(args.policies) / n) for n in rows)}")
+    print(
+        f"runs: {args.train_root}/<name>_s<seed>; shipped: {', '.join(str(Path(args.policies) / n) for n in args.ship)}"
+    )
     return 1 if any(r["status"] == "failed" for r in rows.values()) else 0
 
 

@@ -123,9 +123,9 @@ def test_train_students_names_a_missing_dataset_and_builds_each_variants_command
     with pytest.raises(SystemExit, match=str(missing)):
         mod.main(["--names", "pt_joint", "--dataset-root", str(missing), "--train-root", str(tmp_path / "t")])
     args, extra = mod.parse(["--names", "pt_joint", "pt_motor_lstm", "--steps", "7", "--policy.use_amp=true"])
-    assert args.names == ["pt_joint", "pt_motor_lstm"] and args.batch_size == 256  # from the base config
-    cmd = mod.train_args("pt_motor_lstm", args, extra)
-    assert cmd[0] == "--config_path=configs/pt/pt_joint_cpu.yaml" and "--steps=7" in cmd
-    assert set(pt_train_flags("pt_motor_lstm")) <= set(cmd) and "--policy.use_amp=true" in cmd
-    assert f"--output_dir={Path('outputs/train/pt_motor_lstm')}" in cmd
+    assert args.names == ["pt_joint", "pt_motor_lstm"] and args.budget_values["batch_size"] == 256  # the budget's
+    cmd = mod.train_args("pt_motor_lstm", 0, args, extra)
+    assert cmd[0] == f"--config_path={mod._rel(mod.CONFIG_DIR / 'pt_motor_lstm.yaml')}" and "--steps=7" in cmd
+    assert "--policy.use_amp=true" in cmd  # the variant itself is its file's (tests/test_pt_variants.py)
+    assert f"--output_dir={Path('outputs/train/pt_motor_lstm_s0')}" in cmd
     assert mod.parse([])[0].names == mod.PT_NAMES and len(mod.PT_NAMES) == 11

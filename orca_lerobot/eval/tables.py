@@ -1,8 +1,9 @@
 """Tables I-III of the paper with our simulated numbers beside the paper's real-hand numbers.
 
 Every policy the report needs is named once, here (``POLICY_SPECS``): the folder under the
-policies root and, for PT students, the ``train-pt`` flags that make one.  A folder that is not
-there is a "not trained" row, so the report can be written before every ablation exists.
+policies root and, for PT students, the variant file ``configs/pt/<name>.yaml`` that defines it.
+A folder that is not there is a "not trained" row, so the report can be written before every
+ablation exists.
 Trials run through ``harness.run_trials`` exactly as ``orca-lerobot evaluate`` does (one env per
 trial, trial mode, seeded ``seed + trial``), single-threaded so that they can share the machine.
 """
@@ -22,28 +23,22 @@ from orca_lerobot.eval import paper
 from orca_lerobot.rollout.trials import run_trials, trial_sim_config
 
 
-def _pt(sensor: str, window: int, encoder: str = "transformer", reconstruction: bool = True) -> dict:
+def _pt_specs() -> dict[str, dict]:
+    """One row per variant file ``configs/pt/<name>.yaml`` (its single definition): the file and its title."""
+    from orca_lerobot.student.variants import read_variant, variant_files, variant_title
+
     return {
-        "kind": "pt",
-        "sensor_source": sensor,
-        "n_obs_steps": window,
-        "encoder": encoder,
-        "reconstruction": reconstruction,
+        name: {"kind": "pt", "config": str(path), "title": variant_title(read_variant(path))}
+        for name, path in variant_files().items()
     }
 
 
-# The one place where report names meet folders: policies/<name>.
+# The one place where report names meet folders: policies/<name>. PT students: the variant files.
 POLICY_SPECS: dict[str, dict] = {
     "teacher": {"kind": "ppo", "actor": "teacher"},  # privileged PPO teacher (simulation only)
     "proprio_ppo": {"kind": "ppo", "actor": "proprio"},  # Proprio-PPO baseline
     "extero_ppo": {"kind": "ppo", "actor": "extero"},  # Extero-PPO baseline (camera-like object pose)
-    "pt_joint": _pt("joint", 10),
-    "pt_motor": _pt("motor", 10),
-    **{f"pt_joint_w{w}": _pt("joint", w) for w in (1, 3, 6)},
-    **{f"pt_motor_w{w}": _pt("motor", w) for w in (1, 3, 6)},
-    "pt_motor_mlp": _pt("motor", 10, encoder="mlp"),
-    "pt_motor_lstm": _pt("motor", 10, encoder="lstm"),
-    "pt_motor_norecon": _pt("motor", 10, reconstruction=False),
+    **_pt_specs(),
 }
 
 TABLE_I_ROWS: dict[str, str] = {
@@ -75,17 +70,14 @@ OURS, PAPER = "ours, simulation", "paper, real hand"
 
 
 def pt_train_flags(name: str) -> list[str]:
-    """The ``orca-lerobot train-pt`` policy flags that make ``policies/<name>`` (a PT student)."""
+    """The ``orca-lerobot train-pt`` policy flags that make ``policies/<name>`` (a PT student), read
+    from its variant file."""
+    from orca_lerobot.student.variants import variant_flags
+
     spec = POLICY_SPECS[name]
     if spec["kind"] != "pt":
         raise ValueError(f"{name} is a PPO policy (orca-lerobot train-teacher), not a PT student")
-    return [
-        "--policy.type=pt",
-        f"--policy.sensor_source={spec['sensor_source']}",
-        f"--policy.n_obs_steps={spec['n_obs_steps']}",
-        f"--policy.encoder={spec['encoder']}",
-        f"--policy.reconstruction={str(spec['reconstruction']).lower()}",
-    ]
+    return variant_flags(spec["config"])
 
 
 def resolve_policy(path: str | Path | None) -> Path | None:

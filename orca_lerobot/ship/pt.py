@@ -19,11 +19,9 @@ from pathlib import Path
 
 from orca_lerobot.rollout.load import check_finite_weights
 from orca_lerobot.ship.common import CUBES, eval_commands, eval_section, evaluate_cubes, summary_line
+from orca_lerobot.student.variants import VARIANT_KEYS, variant_name, variant_title
 
 PRETRAINED = Path("checkpoints") / "last" / "pretrained_model"
-SENSOR_TITLES = {"joint": "PT-Joint", "motor": "PT-Motor"}
-ENCODER_TITLES = {"transformer": "Transformer", "mlp": "MLP", "lstm": "LSTM"}
-VARIANT_KEYS = ("sensor_source", "n_obs_steps", "encoder", "reconstruction")
 # PTConfig fields that say nothing about the training (where it runs, hub metadata, features)
 NOT_FLAGS = {
     "type",
@@ -111,27 +109,9 @@ def plot_loss_curve(rows: list[dict[str, str]], png: Path) -> Path:
 
 
 # ---------------------------------------------------------------------------------------------- describing the run
-def variant_title(policy_cfg: dict) -> str:
-    """``PT-Joint``, ``PT-Motor``, or e.g. ``PT-Motor (T = 3, LSTM encoder, no reconstruction)``."""
-    base = SENSOR_TITLES.get(policy_cfg.get("sensor_source"), f"PT ({policy_cfg.get('sensor_source')})")
-    extra = []
-    if policy_cfg.get("n_obs_steps", 10) != 10:
-        extra.append(f"T = {policy_cfg['n_obs_steps']}")
-    if policy_cfg.get("encoder", "transformer") != "transformer":
-        extra.append(f"{ENCODER_TITLES.get(policy_cfg['encoder'], policy_cfg['encoder'])} encoder")
-    if not policy_cfg.get("reconstruction", True):
-        extra.append("no reconstruction")
-    return base + (f" ({', '.join(extra)})" if extra else "")
-
-
 def report_name(policy_cfg: dict) -> str | None:
-    """The ``POLICY_SPECS`` name whose variant this is (the report's row), if any."""
-    from orca_lerobot.eval.tables import POLICY_SPECS
-
-    for name, spec in POLICY_SPECS.items():
-        if spec["kind"] == "pt" and all(spec[k] == policy_cfg.get(k) for k in VARIANT_KEYS):
-            return name
-    return None
+    """The report's name for this variant: the ``configs/pt/<name>.yaml`` that defines it, if any."""
+    return variant_name(policy_cfg)
 
 
 def _flag_value(v) -> str:
@@ -278,7 +258,7 @@ def card(
         f"# {variant_title(policy_cfg)}: ORCA v1 cube rotation about z (MuJoCo)",
         "",
         architecture_line(policy_cfg, out / "model.safetensors"),
-        *([f"Report row: `{name}` (`orca_lerobot.eval.tables.POLICY_SPECS`)."] if name else []),
+        *([f"Report row: `{name}` (defined by `configs/pt/{name}.yaml`)."] if name else []),
         "",
         "## Training",
         "",

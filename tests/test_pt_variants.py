@@ -1,0 +1,118 @@
+"""configs/pt/<name>.yaml is the single definition of every PT variant: train-pt parses each, the
+report's names come from them, and scripts/train_students.py builds its commands from them."""
+
+import importlib.util
+import shlex
+from pathlib import Path
+
+import draccus
+import pytest
+
+from orca_lerobot.student import variants
+
+# Tables I-III of the paper: PT-Joint and PT-Motor, windows 1/3/6/10 of both, MLP/LSTM/no-recon on motor T=10
+PAPER_VARIANTS = {
+    **{f"pt_joint{s}": ("joint", w, "transformer", True) for w, s in ((10, ""), (1, "_w1"), (3, "_w3"), (6, "_w6"))},
+    **{f"pt_motor{s}": ("motor", w, "transformer", True) for w, s in ((10, ""), (1, "_w1"), (3, "_w3"), (6, "_w6"))},
+    "pt_motor_mlp": ("motor", 10, "mlp", True),
+    "pt_motor_lstm": ("motor", 10, "lstm", True),
+    "pt_motor_norecon": ("motor", 10, "transformer", False),
+}
+
+
+def _script():
+    path = Path(__file__).resolve().parents[1] / "scripts" / "train_students.py"
+    spec = importlib.util.spec_from_file_location("train_students", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _train_pt_config(args: list[str]):
+    from lerobot.configs.train import TrainPipelineConfig
+
+    import orca_lerobot.policies.pt  # noqa: F401  registers --policy.type=pt
+
+    config_path = next(a.split("=", 1)[1] for a in args if a.startswith("--config_path="))
+    rest = [a for a in args if not a.startswith("--config_path=")]
+    return draccus.parse(config_class=TrainPipelineConfig, config_path=config_path, args=rest)
+
+
+def test_the_variant_files_are_the_papers_variants():
+    files = variants.variant_files()
+    assert set(files) == set(PAPER_VARIANTS)
+    for name, path in files.items():
+        v = variants.read_variant(path)
+        assert tuple(v[k] for k in variants.VARIANT_KEYS) == PAPER_VARIANTS[name], name
+
+
+def test_report_names_come_from_the_files():
+    from orca_lerobot.eval.tables import POLICY_SPECS, pt_train_flags
+
+    pts = {n: s for n, s in POLICY_SPECS.items() if s["kind"] == "pt"}
+    assert set(pts) == set(PAPER_VARIANTS)
+    for name, spec in pts.items():
+        assert set(spec) == {"kind", "config", "title"}  # nothing of the variant is repeated here
+        assert Path(spec["config"]) == variants.CONFIG_DIR / f"{name}.yaml"
+        cfg = _train_pt_config([f"--config_path={variants.CONFIG_DIR / 'pt_joint.yaml'}", *pt_train_flags(name)])
+        assert tuple(getattr(cfg.policy, k) for k in variants.VARIANT_KEYS) == PAPER_VARIANTS[name]
+    assert pts["pt_motor_lstm"]["title"] == "PT-Motor (LSTM encoder)" and pts["pt_joint"]["title"] == "PT-Joint"
+    assert variants.variant_name({"sensor_source": "motor", "n_obs_steps": 3, "encoder": "transformer",
+                                  "reconstruction": True}) == "pt_motor_w3"  # fmt: skip
+
+
+def test_train_students_builds_every_command_from_the_variant_files(capsys):
+    mod = _script()
+    args, extra = mod.parse(["--seeds", "0", "1", "2", "--train-root", "outputs/train", "--policy.dim_model=64"])
+    budget = variants.read_budget(variants.CPU_BUDGET)
+    for name in PAPER_VARIANTS:
+        for seed in (0, 1, 2):
+            cmd = mod.train_args(name, seed, args, extra)
+            assert cmd[0].endswith(f"configs/pt/{name}.yaml")
+            cfg = _train_pt_config(cmd)  # parses exactly as train-pt (lerobot-train's parser) reads it
+            assert tuple(getattr(cfg.policy, k) for k in variants.VARIANT_KEYS) == PAPER_VARIANTS[name]
+            assert (cfg.steps, cfg.batch_size, cfg.policy.use_amp) == (budget["steps"], budget["batch_size"], True)
+            assert cfg.policy.optimizer_lr == budget["policy.optimizer_lr"] and cfg.seed == seed
+            assert cfg.output_dir == Path(f"outputs/train/{name}_s{seed}") and cfg.policy.dim_model == 64
+    # the dry run: 33 train-pt commands, seed 0 of pt_joint and pt_motor shipped, nothing trained
+    todo = mod.plan(args, extra)
+    assert len(todo) == 33
+    capsys.readouterr()
+    assert mod.dry_run(todo, args, extra) == 0
+    printed = capsys.readouterr().out.splitlines()
+    commands = [shlex.split(line) for line in printed if not line.startswith("#")]
+    assert len(commands) == sum(a == "train" for a in todo.values())
+    assert all(c[2:4] == ["orca_lerobot.cli", "train-pt"] for c in commands)
+    shipped = [line for line in printed if line.startswith("#") and "-> " in line]
+    assert sorted(line.split(":")[0] for line in shipped) == ["# pt_joint_s0", "# pt_motor_s0"]
+
+
+def test_train_students_dry_run_touches_nothing(tmp_path):
+    mod = _script()
+    root = tmp_path / "train"
+    assert mod.main(["--names", "pt_motor_mlp", "--seeds", "1", "--train-root", str(root), "--dry-run"]) == 0
+    assert not root.exists()
+
+
+def test_train_students_refuses_a_folder_it_did_not_write(tmp_path):
+    mod = _script()
+    run = tmp_path / "train" / "pt_motor_mlp_s1"
+    run.mkdir(parents=True)
+    (run / "notes.txt").write_text("mine")
+    argv = ["--names", "pt_motor_mlp", "--seeds", "1", "--train-root", str(tmp_path / "train"), "--dry-run"]
+    with pytest.raises(SystemExit, match="pt_motor_mlp_s1 .an unfinished run or other settings"):
+        mod.main(argv)
+    with pytest.raises(SystemExit, match="pt_motor_mlp_s1 .not a train-pt output"):
+        mod.main([*argv, "--overwrite"])
+    assert (run / "notes.txt").read_text() == "mine"
+
+
+def test_a_broken_variant_or_budget_file_is_named(tmp_path):
+    bad = tmp_path / "pt_x.yaml"
+    bad.write_text("policy:\n  type: pt\n  sensor_source: joint\n  n_obs_steps: 3\n  encoder: mlp\n")
+    with pytest.raises(variants.VariantConfigError, match=f"{bad}: policy.reconstruction is not set"):
+        variants.read_variant(bad)
+    budget = tmp_path / "b.yaml"
+    budget.write_text("steps: 5\nbatch_size: 8\npolicy:\n  n_obs_steps: 3\n")
+    with pytest.raises(variants.VariantConfigError, match=f"{budget}: policy.n_obs_steps belongs in a variant file"):
+        variants.read_budget(budget)

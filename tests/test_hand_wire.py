@@ -254,7 +254,8 @@ def test_with_joint_encoders_the_observation_comes_from_the_encoder_stream(hand,
     assert len(enc) == 15  # every sensed joint but thumb_pip (no v1 slot in orca-core)
     # 14-bit counts with the sim's per-hand bias (0.01 rad) and noise: well inside a degree or two
     np.testing.assert_allclose(joints(obs, "joint_pos")[enc], true_q[enc], atol=np.deg2rad(2.5))
-    assert hand.stats()["encoder_frames"] > frames
+    time.sleep(0.05)
+    assert hand.stats()["encoder_frames"] >= frames + 15  # ~466 frames/s
     assert robot.hand.get_loop_stats()["cycles_ok"] > 0  # orca-core's 200 Hz joint loop runs on it
     robot.disconnect()
     assert released(hand)
@@ -350,3 +351,106 @@ def test_the_motor_port_vanishing_mid_episode_stops_the_robot_naming_the_port(fr
     with pytest.raises(OrcaHandConnectionError, match=fresh_hand.motor_port):
         tick(robot, 3)
     assert time.monotonic() - t0 < 5.0 and not robot.is_connected
+
+
+def encoder_robot(make_robot, emu, encoder_config, **kw):
+    robot = make_robot(emu, use_joint_encoders=True, config_path=encoder_config, **kw)
+    robot.connect()
+    return robot
+
+
+def test_an_encoder_parity_error_holds_the_last_reading_3_ticks_then_stops_naming_joint_and_port(
+    hand, make_robot, encoder_config
+):
+    from orca_lerobot import hand as H
+    from orca_lerobot.robots.orca_hand import OrcaEncoderError
+
+    robot = encoder_robot(make_robot, hand, encoder_config)
+    i = H.joint_index(MCP)
+    tick(robot, 2)
+    hand.encoder_parity(MCP, frames=30)  # ~65 ms of frames: one or two ticks
+    time.sleep(0.01)
+    held = joints(tick(robot), "joint_pos")[i]
+    tick(robot, 4)  # recovers: no error
+    assert robot.is_connected
+    good = joints(tick(robot), "joint_pos")[i]
+    hand.encoder_parity(MCP)  # from now on
+    time.sleep(0.01)
+    for _ in range(robot.config.max_encoder_error_ticks):
+        assert joints(tick(robot), "joint_pos")[i] == good  # the last good reading, held
+    with pytest.raises(OrcaEncoderError, match=rf"{hand.encoder_port}: encoder parity/angle error on {MCP}"):
+        tick(robot)
+    assert not robot.is_connected and released(hand)
+    hand.clear_faults()
+    assert np.isfinite(held)
+
+
+def test_an_encoder_stream_stall_walks_orca_cores_watchdog_and_stops_past_200_ms(
+    hand, make_robot, encoder_config, caplog
+):
+    from orca_lerobot.robots.orca_hand import OrcaEncoderError
+
+    robot = encoder_robot(make_robot, hand, encoder_config)
+    tick(robot, 2)
+    loop = robot.hand.get_loop_stats
+    held, base = loop()["cycles_held"], loop()["cycles_held_base"]
+    with caplog.at_level("WARNING", logger="orca_core"):
+        hand.encoder_stall(0.12)
+        time.sleep(0.15)
+    assert loop()["cycles_held"] > held and loop()["cycles_held_base"] == base  # 50 ms tier: integrator frozen
+    assert "exceeds 15 ms warn threshold" in caplog.text  # 15 ms tier
+    tick(robot, 2)  # the stream is back: nothing to stop for
+    hand.encoder_stall(0.5)
+    time.sleep(0.3)
+    assert loop()["cycles_held_base"] > base and not loop()["fallback_active"]  # 200 ms tier: base target only
+    with pytest.raises(OrcaEncoderError, match=rf"{hand.encoder_port}: last encoder frame \d+ ms ago"):
+        robot.get_observation()
+    assert not robot.is_connected and released(hand)
+
+
+def test_an_encoder_stream_dead_for_a_second_e_stops_orca_cores_loop_and_the_robot(hand, make_robot, encoder_config):
+    from orca_lerobot.robots.orca_hand import OrcaEncoderError
+
+    robot = encoder_robot(make_robot, hand, encoder_config, encoder_timeout_ms=5000.0)
+    tick(robot, 2)
+    hand.encoder_stall(1.4)
+    time.sleep(1.2)
+    stats = robot.hand.get_loop_stats()
+    assert stats["e_stops"] == 1 and stats["fallback_active"]  # 1000 ms tier: the loop stopped
+    with pytest.raises(OrcaEncoderError, match="joint loop e-stopped"):
+        robot.get_observation()
+    assert not robot.is_connected and released(hand)
+
+
+def test_the_encoder_port_vanishing_stops_the_robot_naming_it(fresh_hand, make_robot, encoder_config):
+    from orca_lerobot.robots.orca_hand import OrcaEncoderError
+
+    robot = encoder_robot(make_robot, fresh_hand, encoder_config)
+    tick(robot, 2)
+    fresh_hand.vanish("encoder")
+    time.sleep(0.1)
+    with pytest.raises(OrcaEncoderError, match=rf"{fresh_hand.encoder_port}: encoder serial link died"):
+        tick(robot, 2)
+    assert not robot.is_connected and released(fresh_hand)  # the motor bus still parked and released
+
+
+def test_orca_cores_hard_stop_calibration_finds_the_emulated_stops(hand, make_robot, tmp_path):
+    import yaml
+
+    truth = yaml.safe_load(hand.truth_calibration(tmp_path / "truth.yaml").read_text())
+    robot = make_robot(hand, calibrate_joints=[MCP, "middle_abd"])
+    robot.connect(calibrate=False)
+    t0 = time.monotonic()
+    robot.calibrate()
+    took = time.monotonic() - t0
+    found = yaml.safe_load(robot.calibration_path.read_text())
+    for motor in (15, 13):  # index_mcp, middle_abd
+        # within the tendon's dead band and friction hysteresis (a few hundredths of a radian)
+        np.testing.assert_allclose(found["motor_limits"][motor], truth["motor_limits"][motor], atol=0.06)
+        assert found["joint_to_motor_ratios"][motor] == pytest.approx(truth["joint_to_motor_ratios"][motor], rel=0.04)
+    assert found["motor_limits"][9] == truth["motor_limits"][9]  # a joint not calibrated keeps its limits
+    assert released(hand) and took < 20
+    robot.disconnect()
+    robot.connect()  # the new calibration is the one the robot runs on
+    tick(robot)
+    robot.disconnect()

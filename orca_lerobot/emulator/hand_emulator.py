@@ -42,10 +42,11 @@ from orca_lerobot import hand as H
 
 from .dynamixel import BAUD_RATES, HW_OVERLOAD, DynamixelBus, Motor, PacketParser
 from .encoder_stream import FRAME_HZ, encoder_frame
-from .physics import POS_SCALE, HandPhysics, model_number
+from .physics import POS_SCALE, SUBSTEPS, HandPhysics, model_number
 
 logger = logging.getLogger(__name__)
 
+ENCODER_BATCH = 4  # frames per write: 8.6 ms apart on average
 SPEEDS = {getattr(termios, f"B{b}"): b for b in BAUD_RATES.values() if hasattr(termios, f"B{b}")}
 
 
@@ -128,7 +129,8 @@ class HandEmulator:
         self.frames_sent = 0
         self.ignored: dict[str, int] = {}  # instructions not answered for a reason of the emulator's
         self.latencies: collections.deque[float] = collections.deque(maxlen=4096)  # request -> reply (s)
-        self._write_lock = threading.Lock()
+        # One lock per port: a slow write to the encoder pty must never hold up a status packet.
+        self._port_locks = {"motor": threading.Lock(), "encoder": threading.Lock()}
         self._publish_presents()
 
     # ------------------------------------------------------------------ lifecycle
@@ -223,7 +225,7 @@ class HandEmulator:
     def vanish(self, which: str = "motor") -> None:
         """``"motor"``, ``"encoder"`` or ``"both"`` ports disappear, as when a USB cable is pulled."""
         for w in ("motor", "encoder") if which == "both" else (which,):
-            with self._write_lock:
+            with self._port_locks[w]:
                 self._close(w)
 
     def arm(self, after_goal_writes: int, fault: str, *args) -> None:
@@ -276,15 +278,19 @@ class HandEmulator:
         return log
 
     def truth_calibration(self, path: Path) -> Path:
-        """An orca-core calibration.yaml from the emulator's own transmissions (what a perfect
-        hard-stop sweep would find), so tests need not drive all 28 calibration steps."""
+        """An orca-core calibration.yaml from the emulator's own transmissions: the shaft angles of
+        the relaxed tendon at each joint's hard stops (what a perfect hard-stop sweep finds), so
+        tests need not drive all 28 calibration steps."""
         ph = self.physics
+        me = ph.motor_enc
         limits, ratios, anchors = {}, {}, {}
         for t in ph.tx:
             j = t.joint_index
-            ends = sorted(t.theta0 + t.sign * t.ratio * np.array([H.ROM_LOW[j], H.ROM_HIGH[j]]))
+            stops = np.array([H.ROM_LOW[j], H.ROM_HIGH[j]])
+            seen = me.offset[0, j] + (1.0 + me.gain[0, j]) * stops  # the tendon's view of the stops
+            ends = sorted(t.theta0 + t.sign * t.ratio * seen)
             limits[t.motor_id] = [float(e) for e in ends]
-            ratios[t.motor_id] = float(t.ratio * math.pi / 180.0)
+            ratios[t.motor_id] = float((ends[1] - ends[0]) / np.rad2deg(stops[1] - stops[0]))
             if t.joint not in ("wrist", "thumb_pip"):
                 anchors[t.joint] = {"enc_at_anchor_count": int(t.anchor_count)}
         doc = {
@@ -320,7 +326,9 @@ class HandEmulator:
             self.physics.advance_to(time.monotonic())
             if self.physics.steps != steps:
                 self._publish_presents()
-            time.sleep(max(0.0, self.physics.t + self.physics.dt - time.monotonic()))
+            # Woken once per sim PHYSICS_DT (two substeps): fewer wakeups keep the process a
+            # sleeper in the scheduler's eyes, so the bus thread is run at once when a request lands.
+            time.sleep(max(0.0, self.physics.t + SUBSTEPS * self.physics.dt - time.monotonic()))
 
     def _host_baud(self, master: int) -> int | None:
         try:
@@ -385,30 +393,34 @@ class HandEmulator:
             elif fault.kind == "crc":
                 out += raw[:-1] + bytes([raw[-1] ^ 0x5A])
             elif fault.kind == "delay":
-                timer = threading.Timer(fault.delay_s, self._write, args=(master, raw))
+                timer = threading.Timer(fault.delay_s, self._write, args=("motor", raw))
                 timer.daemon = True
                 timer.start()
             # "drop": nothing goes out
-        self._write(master, bytes(out))
+        self._write("motor", bytes(out))
 
-    def _write(self, master: int, data: bytes) -> None:
+    def _write(self, port: str, data: bytes) -> None:
+        """Bytes onto ``port`` (looked up under its lock: a vanished port's descriptor is gone)."""
         if not data:
             return
-        with self._write_lock:
-            if "motor" not in self._fds and "encoder" not in self._fds:
+        with self._port_locks[port]:
+            fds = self._fds.get(port)
+            if fds is None:
                 return
             try:
-                os.write(master, data)
+                os.write(fds[0], data)
             except OSError as e:
                 if e.errno != errno.EAGAIN:  # no reader: the bytes are lost, as on a wire
                     logger.debug("emulator write failed: %s", e)
                 return
-        if master == self._fds.get("motor", (None,))[0]:
+        if port == "motor":
             self.bus.stats.device_bytes += len(data)
 
     def _encoder_loop(self) -> None:
+        """Frames at FRAME_HZ on average, written ENCODER_BATCH at a time (as a USB-serial adapter
+        delivers them, in bursts): 466 wakeups a second would cost the bus thread its latency."""
         master = self._fds["encoder"][0]
-        period = 1.0 / FRAME_HZ
+        period = ENCODER_BATCH / FRAME_HZ
         next_t = time.monotonic()
         while not self._stop.is_set() and "encoder" in self._fds:
             now = time.monotonic()
@@ -416,20 +428,25 @@ class HandEmulator:
                 time.sleep(next_t - now)
                 continue
             next_t = max(next_t + period, now - period)
-            with self.bus.lock:
-                if now < self.faults.stall_until:
-                    continue
-                parity = self.faults.take_slots(self.faults.parity)
-                angle = self.faults.take_slots(self.faults.angle_error)
-            counts = self.physics.encoder_counts()
-            with self._write_lock:
+            frames = bytearray()
+            for _ in range(ENCODER_BATCH):
+                with self.bus.lock:
+                    if now < self.faults.stall_until:
+                        break
+                    parity = self.faults.take_slots(self.faults.parity)
+                    angle = self.faults.take_slots(self.faults.angle_error)
+                frames += encoder_frame(self.physics.encoder_counts(), parity, angle)
+            if not frames:
+                continue
+            with self._port_locks["encoder"]:
                 if "encoder" not in self._fds:
                     return
                 try:
-                    os.write(master, encoder_frame(counts, parity, angle))
-                    self.frames_sent += 1
+                    os.write(master, bytes(frames))
+                    self.frames_sent += len(frames) // len(encoder_frame(np.zeros(17)))
                 except OSError as e:
                     if e.errno != errno.EAGAIN:
+                        self.ignored["encoder stream ended"] = e.errno
                         return
 
 

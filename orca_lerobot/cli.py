@@ -183,6 +183,12 @@ def cmd_aggregate_datasets(args: argparse.Namespace, rest: list[str]) -> None:
     print(json.dumps({"dataset": str(out), "episodes": len(episodes), "frames": sum(e["length"] for e in episodes)}))
 
 
+def cmd_emulate_hand(args: argparse.Namespace, rest: list[str]) -> None:
+    from orca_lerobot.emulator.cli import run
+
+    run(args)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Parse and run one subcommand; its failure is one line unless ``--debug``/``ORCA_DEBUG=1``."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -279,6 +285,12 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--repo-id", required=True, help="the aggregated dataset's repo id")
     p.add_argument("--overwrite", action="store_true", help="replace an existing dataset at --out")
     p.set_defaults(func=cmd_aggregate_datasets)
+
+    p = sub.add_parser("emulate-hand", help="an emulated ORCA v1 hand on two ptys for orca_hand, until Ctrl-C")
+    from orca_lerobot.emulator.cli import add_arguments as emulator_arguments
+
+    emulator_arguments(p)
+    p.set_defaults(func=cmd_emulate_hand)
 
     args, rest = parser.parse_known_args(argv)
     args.command_line = shlex.join(["orca-lerobot", *argv])

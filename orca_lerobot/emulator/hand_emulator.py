@@ -31,8 +31,7 @@ import termios
 import threading
 import time
 import tty
-from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -42,49 +41,13 @@ from orca_lerobot import hand as H
 
 from .dynamixel import BAUD_RATES, HW_OVERLOAD, DynamixelBus, Motor, PacketParser
 from .encoder_stream import FRAME_HZ, encoder_frame
+from .faults import FAULTS, StatusFault, WireFaults
 from .physics import POS_SCALE, SUBSTEPS, HandPhysics, model_number
 
 logger = logging.getLogger(__name__)
 
 ENCODER_BATCH = 4  # frames per write: 8.6 ms apart on average
 SPEEDS = {getattr(termios, f"B{b}"): b for b in BAUD_RATES.values() if hasattr(termios, f"B{b}")}
-
-
-@dataclass
-class StatusFault:
-    kind: str  # "drop" | "delay" | "crc"
-    remaining: int  # packets left; -1: every packet from now on
-    motor: int | None = None  # None: any motor
-    delay_s: float = 0.0
-
-
-@dataclass
-class WireFaults:
-    status: list[StatusFault] = field(default_factory=list)
-    parity: dict[int, int] = field(default_factory=dict)  # slot -> frames left (-1: until cleared)
-    angle_error: dict[int, int] = field(default_factory=dict)
-    stall_until: float = 0.0
-    triggers: list[tuple[int, Callable[[], None]]] = field(default_factory=list)  # (goal writes, fault)
-
-    def take_status(self, motor: int) -> StatusFault | None:
-        for f in self.status:
-            if f.remaining != 0 and (f.motor is None or f.motor == motor):
-                if f.remaining > 0:
-                    f.remaining -= 1
-                return f
-        return None
-
-    @staticmethod
-    def take_slots(table: dict[int, int]) -> set[int]:
-        out = set()
-        for slot, left in list(table.items()):
-            if left == 0:
-                del table[slot]
-                continue
-            out.add(slot)
-            if left > 0:
-                table[slot] = left - 1
-        return out
 
 
 def _open_pty() -> tuple[int, int, str]:
@@ -450,18 +413,6 @@ class HandEmulator:
                         return
 
 
-FAULTS = (
-    "drop_status",
-    "delay_status",
-    "corrupt_crc",
-    "silence",
-    "overload",
-    "encoder_parity",
-    "encoder_angle_error",
-    "encoder_stall",
-    "vanish",
-    "clear_faults",
-)
 REMOTE = (*FAULTS, "arm", "joint_positions", "torque_enabled", "stats", "record_instructions", "truth_calibration")
 
 

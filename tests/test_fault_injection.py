@@ -201,3 +201,31 @@ def test_ship_policy_refuses_non_finite_weights(tiny_pt, tmp_path):
     msg = str(exc.value.code)
     assert "non-finite" in msg and name in msg and "model.safetensors" in msg
     assert not (tmp_path / "shipped").exists()
+
+
+def test_a_collect_that_fails_after_complete_episodes_keeps_them_recoverable(
+    random_teacher, tmp_path, monkeypatch, capsys
+):
+    """A failure mid-collect (here: the disk refuses the third episode) keeps the journaled
+    complete episodes and says how to recover them, instead of deleting the .partial."""
+    from orca_lerobot.cli import main
+    from orca_lerobot.data.writer import OrcaDatasetWriter
+    from orca_lerobot.rollout.collect import collect_short
+
+    original, calls = OrcaDatasetWriter.add_episode, []
+
+    def failing(self, *args, **kwargs):
+        calls.append(1)
+        if len(calls) == 3:
+            raise OSError(28, "No space left on device")
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(OrcaDatasetWriter, "add_episode", failing)
+    root = tmp_path / "ds"
+    with pytest.raises(OSError, match="No space left"):
+        collect_short(random_teacher, root, "local/faults", episodes=6, episode_seconds=0.5, num_envs=2)
+    assert f"orca-lerobot recover-partial {root}" in capsys.readouterr().err
+    assert len(journal_episodes(partial_path(root))) == 2 and not root.exists()
+    monkeypatch.setattr(OrcaDatasetWriter, "add_episode", original)
+    main(["recover-partial", str(root)])
+    assert assert_valid_dataset(root, at_least=2) == 2

@@ -50,6 +50,7 @@ from orca_lerobot.data.destination import (
     PartialLock,
     check_destination,
     check_partial_free,
+    journal_episodes,
     move_into_place,
     partial_path,
     write_writer_info,
@@ -364,6 +365,24 @@ class OrcaDatasetWriter:
         finally:
             shutil.rmtree(self.partial, ignore_errors=True)
             self.lock.release()
+
+    def keep_partial(self) -> str:
+        """After a failure: keep the journaled complete episodes instead of deleting them (a
+        journal-less write is aborted); the sentence that tells the user how to recover them."""
+        if not self.journal or not self.num_episodes:
+            self.abort()
+            return ""
+        try:
+            self.dataset.finalize()  # close LeRobot's files; the journal is what recovery reads
+        except Exception:  # noqa: BLE001 - the failure being handled may have broken them
+            pass
+        finally:
+            self.lock.release()
+        n = len(journal_episodes(self.partial))
+        return (
+            f"the {n} complete episode(s) written before the failure are kept in {self.partial}: "
+            f"`orca-lerobot recover-partial {self.root}` makes them the dataset"
+        )
 
     def __enter__(self) -> OrcaDatasetWriter:
         return self

@@ -10,12 +10,14 @@ and the privileged truth, so one dataset trains students of either sensor source
 SIGINT and SIGTERM end the rollout after the current step and keep the complete episodes (a
 second signal does not interrupt the write); the result says ``interrupted``, and the command
 exits non-zero.  Each episode is journaled as it is written, so even a SIGKILL leaves a
-``.partial`` that ``orca-lerobot recover-partial ROOT`` turns into the dataset.
+``.partial`` that ``orca-lerobot recover-partial ROOT`` turns into the dataset; so does an
+exception after some episodes were written (it is re-raised, with the recovery command on stderr).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -177,7 +179,9 @@ def _write(cfg: CollectConfig, command, env, actor, labeler, buffers: _Episodes,
         if written == 0:
             raise RuntimeError("no episode was completed: nothing written")
     except BaseException:
-        writer.abort()
+        kept = writer.keep_partial()  # complete episodes survive a failure, as they survive a SIGKILL
+        if kept:
+            print(f"collect failed: {kept}", file=sys.stderr, flush=True)
         raise
     finally:
         bar.close()

@@ -170,6 +170,12 @@ def cmd_push_dataset(args: argparse.Namespace, rest: list[str]) -> None:
     print(f"pushed: {url}")
 
 
+def cmd_distill(args: argparse.Namespace, rest: list[str]) -> None:
+    from orca_lerobot.student.distill import DistillConfig, distill
+
+    print(json.dumps(distill(_parse(DistillConfig, args.config, rest))))
+
+
 def cmd_aggregate_datasets(args: argparse.Namespace, rest: list[str]) -> None:
     from orca_lerobot.data.aggregate import AggregateError, aggregate
     from orca_lerobot.data.episode_info import read_episode_info
@@ -286,6 +292,10 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--overwrite", action="store_true", help="replace an existing dataset at --out")
     p.set_defaults(func=cmd_aggregate_datasets)
 
+    p = sub.add_parser("distill", help="DAgger rounds (collect, aggregate, train-pt) for a PT student, resumable")
+    p.add_argument("--config", help="draccus YAML, e.g. configs/distill/pt_joint.yaml; --key=value overrides it")
+    p.set_defaults(func=cmd_distill)
+
     p = sub.add_parser("emulate-hand", help="an emulated ORCA v1 hand on two ptys for orca_hand, until Ctrl-C")
     from orca_lerobot.emulator.cli import add_arguments as emulator_arguments
 
@@ -294,7 +304,7 @@ def main(argv: list[str] | None = None) -> None:
 
     args, rest = parser.parse_known_args(argv)
     args.command_line = shlex.join(["orca-lerobot", *argv])
-    if rest and args.command not in {"train-teacher", "collect", "ingest-mcap", "train-pt"}:
+    if rest and args.command not in {"train-teacher", "collect", "ingest-mcap", "train-pt", "distill"}:
         parser.error(f"unrecognized arguments: {' '.join(rest)}")
     try:
         args.func(args, rest)

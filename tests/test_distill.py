@@ -91,31 +91,62 @@ def test_the_config_and_recipes_are_the_teachers_training_distribution():
     assert betas[0] == 0.0 and all(1.0 > b > c for b, c in zip(betas[1:], betas[2:], strict=False)) and betas[1] > 0
 
 
-def test_two_rounds_then_a_kill_in_round_1_resumes_at_round_1(pair_teacher, tmp_path, monkeypatch, capsys):
+def test_two_rounds_then_kills_in_round_1_resume_at_round_1(pair_teacher, tmp_path, monkeypatch, capsys):
     import orca_lerobot.student.train as train_mod
+    from orca_lerobot.data.destination import JOURNAL, journal_episodes
+    from orca_lerobot.data.writer import OrcaDatasetWriter
 
     cfg = tiny_config(tmp_path / "distill", pair_teacher)
+
+    # 1. killed while collecting round 1: its .partial stays as a SIGKILL leaves it (the writer's own
+    #    cleanup never runs; the kernel drops the lock)
+    real_add = OrcaDatasetWriter.add_episode
+
+    def add_then_die(self, frames, task, info=None):
+        if self.root == D.round_root(cfg, 1) and self.num_episodes == 1:
+            raise KeyboardInterrupt("killed")
+        real_add(self, frames, task, info)
+
+    monkeypatch.setattr(OrcaDatasetWriter, "add_episode", add_then_die)
+    monkeypatch.setattr(OrcaDatasetWriter, "abort", lambda self: self.lock.release())
+    with pytest.raises(KeyboardInterrupt):
+        D.distill(cfg)
+    monkeypatch.undo()
+    state = json.loads((Path(cfg.out_dir) / D.STATE).read_text())
+    assert [D.done(state, 0, p) for p in ("collect", "train")] == [True, True]
+    assert D.phase(state, 1, "collect")["status"] == "started"
+    half = partial_path(D.round_root(cfg, 1))
+    assert len(journal_episodes(half)) == 1 and (half / JOURNAL / "writer.json").is_file()
+    round0 = {p: digest(p) for p in (D.round_root(cfg, 0), D.student_dir(cfg, 0))}
+
+    # 2. the same command: round 1 starts over (its half is removed, being this loop's), and is killed
+    #    again, now at the 3rd step of its training (a kill, a crash)
     real_check = train_mod.check_loss
     calls = {"n": 0}
 
-    def killed_in_round_1(step, loss, logs):  # train-pt of round 1 dies at its 3rd step (a kill, a crash)
+    def killed_in_training(step, loss, logs):
         calls["n"] += 1
-        if calls["n"] == TRAIN_STEPS + 3:
+        if calls["n"] == 3:
             raise KeyboardInterrupt("killed")
         real_check(step, loss, logs)
 
-    monkeypatch.setattr(train_mod, "check_loss", killed_in_round_1)
+    monkeypatch.setattr(train_mod, "check_loss", killed_in_training)
     with pytest.raises(KeyboardInterrupt):
         D.distill(cfg)
-    monkeypatch.setattr(train_mod, "check_loss", real_check)
+    monkeypatch.undo()
+    assert not half.exists()
+    assert len(sidecar(D.round_root(cfg, 1))) == 2  # the whole round, collected again
     state = json.loads((Path(cfg.out_dir) / D.STATE).read_text())
     assert [D.done(state, 0, p) for p in ("collect", "train")] == [True, True]
     assert [D.done(state, 1, p) for p in ("collect", "aggregate", "train")] == [True, True, False]
     assert D.phase(state, 1, "train")["status"] == "started"
-    half = D.student_dir(cfg, 1)
-    assert len((half / "loss_curve.csv").read_text().splitlines()) == 1 + 2  # the killed run's 2 steps
-    before = {p: digest(p) for p in (D.round_root(cfg, 0), D.round_root(cfg, 1), D.student_dir(cfg, 0))}
+    assert len((D.student_dir(cfg, 1) / "loss_curve.csv").read_text().splitlines()) == 1 + 2  # 2 steps
+    before = {**round0, D.round_root(cfg, 1): digest(D.round_root(cfg, 1))}
+    for folder, files in round0.items():
+        assert digest(folder) == files, folder  # round 0 was not redone
     capsys.readouterr()
+
+    # 3. the same command again: on from round 1's training
 
     result = D.distill(cfg)  # the same command again
     out = capsys.readouterr().out
@@ -149,7 +180,7 @@ def test_two_rounds_then_a_kill_in_round_1_resumes_at_round_1(pair_teacher, tmp_
     with pytest.raises(D.DistillError, match="written by another configuration .config.episodes"):
         D.distill(dataclasses.replace(cfg, episodes=3))
     state = json.loads((Path(cfg.out_dir) / D.STATE).read_text())
-    assert len(state["runs"]) == 3 and state["runs"][1]["first_round"] == 1
+    assert len(state["runs"]) == 4 and [r["first_round"] for r in state["runs"]] == [0, 1, 1, None]
 
 
 # ---------------------------------------------------------------------------------------------- leftovers

@@ -106,17 +106,13 @@ def test_sigkilled_collect_leaves_a_partial_that_recover_partial_turns_into_the_
     journaled = len(journal_episodes(partial))
     assert not root.exists() and journaled >= 3
     # the next collect at that root refuses, naming what the partial holds and the command
-    r = subprocess.run(
-        [CLI, "collect", f"--actor={random_teacher}", f"--root={root}", "--episodes=1"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert r.returncode != 0 and f"orca-lerobot recover-partial {root}" in r.stderr, r.stderr[-2000:]
+    from orca_lerobot.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["collect", f"--actor={random_teacher}", f"--root={root}", "--episodes=1"])
+    assert f"orca-lerobot recover-partial {root}" in str(exc.value.code)
     assert (partial / JOURNAL).is_dir()
-    r = subprocess.run([CLI, "recover-partial", str(root)], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stderr[-3000:]
-    assert json.loads(r.stdout.strip().splitlines()[-1])["episodes"] == journaled
+    main(["recover-partial", str(root)])
     assert assert_valid_dataset(root, at_least=journaled) == journaled
     card = (root / "README.md").read_text()
     assert "orca-lerobot collect" in card

@@ -246,7 +246,10 @@ def main(argv: list[str]) -> None:
 
     @parser.wrap()
     def _run(cfg: TrainPipelineConfig) -> None:
+        from accelerate import PartialState
+
         path = train(cfg)
-        print(f"policy: {path}")
+        if PartialState().is_main_process:  # once, not once per process
+            print(f"policy: {path}")
 
     _run()

@@ -41,8 +41,9 @@ def test_quantize():
 
 
 def _grasp_errors(cube):
-    """Fingers closing on the cube (held in place: 5 kg) or on nothing: errors at the finger joints."""
-    cfg = SimConfig(num_envs=16, nthread=1, cube_size_mm=cube, seed=3)
+    """Fingers closing on the cube (held in place: 5 kg) or on nothing: errors at the finger joints.
+    "Nothing" leaves the hand-hand contacts out too: flexed hard, fingertips press into the palm."""
+    cfg = SimConfig(num_envs=16, nthread=1, cube_size_mm=cube, seed=3, hand_contacts=cube is not None)
     env = CubeRotationBatch(
         dataclasses.replace(cfg, randomization=dataclasses.replace(cfg.randomization, enabled=False))
     )
@@ -51,7 +52,7 @@ def _grasp_errors(cube):
         env.batch.set_const()
     action = env.prev_action.copy()
     fingers = [hand.joint_index(f"{f}_{g}") for f in ("index", "middle", "ring") for g in ("mcp", "pip")]
-    action[:, fingers] = 0.9  # flex hard: blocked by the cube, free without one
+    action[:, fingers] = 1.0  # flex fully: blocked by the cube, free without one
     motor, joint = [], []
     for t in range(40):
         obs, *_ = env.step(action)

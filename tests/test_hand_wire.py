@@ -348,9 +348,9 @@ def test_the_motor_port_vanishing_mid_episode_stops_the_robot_naming_the_port(fr
     tick(robot)
     fresh_hand.vanish("motor")
     t0 = time.monotonic()
-    with pytest.raises(OrcaHandConnectionError, match=fresh_hand.motor_port):
+    with pytest.raises(OrcaHandConnectionError, match=rf"{fresh_hand.motor_port}: the motor port failed"):
         tick(robot, 3)
-    assert time.monotonic() - t0 < 5.0 and not robot.is_connected
+    assert time.monotonic() - t0 < 3.0 and not robot.is_connected  # no futile park on a port that is gone
 
 
 def encoder_robot(make_robot, emu, encoder_config, **kw):
@@ -454,3 +454,75 @@ def test_orca_cores_hard_stop_calibration_finds_the_emulated_stops(hand, make_ro
     robot.connect()  # the new calibration is the one the robot runs on
     tick(robot)
     robot.disconnect()
+
+
+# ---------------------------------------------------------------------- LeRobot's own CLIs on the emulated hand
+
+
+def test_lerobot_calibrate_runs_orca_cores_calibration_on_the_emulated_hand(lerobot_cli, tmp_path):
+    import shutil
+
+    import yaml
+
+    with emulated_hand() as emu:
+        truth = emu.truth_calibration(tmp_path / "truth.yaml")
+        cal = tmp_path / "calibration" / "emulated.yaml"
+        cal.parent.mkdir()
+        shutil.copy(truth, cal)
+        r = lerobot_cli(
+            "lerobot-calibrate",
+            "--robot.type=orca_hand",
+            f"--robot.port={emu.motor_port}",
+            "--robot.id=emulated",
+            f"--robot.calibration_path={cal}",
+            f"--robot.calibration_dir={tmp_path}",
+            "--robot.calibrate_joints=[index_pip]",
+            timeout=120,
+        )
+        assert r.returncode == 0, r.stderr[-3000:]
+        assert f"Calibration saved to {cal}" in r.stdout
+        found, want = yaml.safe_load(cal.read_text()), yaml.safe_load(truth.read_text())
+        np.testing.assert_allclose(found["motor_limits"][16], want["motor_limits"][16], atol=0.06)
+        assert released(emu)
+
+
+def test_lerobot_record_on_the_emulated_hand_keeps_its_saved_episode_when_the_port_vanishes(lerobot_cli, tmp_path):
+    """The issue's recording case, over the wire: the motor port disappears in the second episode;
+    lerobot-record stops with the robot's error, the first episode is kept and loads."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from orca_lerobot.robots import features
+
+    root = tmp_path / "dataset"
+    with emulated_hand() as emu:
+        cal = emu.truth_calibration(tmp_path / "cal.yaml")
+        # connect: orca-core's 50-step move to neutral; episode 1: 20 ticks; vanish 10 ticks into episode 2
+        emu.arm(50 + 20 + 10, "vanish", "motor")
+        r = lerobot_cli(
+            "lerobot-record",
+            "--robot.type=orca_hand",
+            f"--robot.port={emu.motor_port}",
+            "--robot.id=emulated",
+            f"--robot.calibration_path={cal}",
+            f"--robot.calibration_dir={tmp_path}",
+            "--robot.park_s=0.05",
+            "--teleop.type=orca_sweep",
+            f"--teleop.calibration_dir={tmp_path}",
+            "--dataset.repo_id=local/wire",
+            f"--dataset.root={root}",
+            "--dataset.fps=20",
+            "--dataset.episode_time_s=1",
+            "--dataset.reset_time_s=0",
+            "--dataset.num_episodes=2",
+            "--dataset.single_task=sweep",
+            "--dataset.push_to_hub=false",
+            "--dataset.video=false",
+            "--play_sounds=false",
+            timeout=180,
+        )
+        assert emu.stats()["goal_writes"] >= 80
+    assert r.returncode != 0
+    assert f"OrcaHandConnectionError: ORCA hand on {emu.motor_port}" in r.stderr, r.stderr[-3000:]
+    ds = LeRobotDataset("local/wire", root=root)
+    assert ds.num_episodes == 1 and 15 <= ds.num_frames <= 21
+    assert ds.features["observation.state"]["names"] == features.state_names()

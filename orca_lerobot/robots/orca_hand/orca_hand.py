@@ -70,6 +70,22 @@ class OrcaCalibrationError(OrcaHandError):
     """No usable calibration for this hand."""
 
 
+def _port_gone(exc: BaseException) -> bool:
+    """The motor port itself failed (unplugged, the device node gone), not a motor or a packet."""
+    import errno
+    import termios
+
+    import serial
+
+    while exc is not None:
+        if isinstance(exc, serial.SerialException | termios.error):
+            return True
+        if isinstance(exc, OSError) and exc.errno in (errno.EIO, errno.ENXIO, errno.ENODEV, errno.EBADF):
+            return True
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
 class OrcaHand(features.OrcaFeaturesMixin, Robot):
     config_class = OrcaHandConfig
     name = "orca_hand"
@@ -364,7 +380,8 @@ class OrcaHand(features.OrcaFeaturesMixin, Robot):
                 motor = np.asarray(hand.get_motor_pos(), dtype=float)
                 fresh = bool(hand.last_read_ok)
             except Exception as e:
-                raise OrcaHandConnectionError(self.port, f"motor read failed: {e}") from e
+                what = "the motor port failed (unplugged?)" if _port_gone(e) else "motor read failed"
+                raise OrcaHandConnectionError(self.port, f"{what}: {e}") from e
             if fresh:
                 break
         else:
@@ -495,11 +512,17 @@ class OrcaHand(features.OrcaFeaturesMixin, Robot):
         self._parked = False
 
     def _fault(self, exc: BaseException) -> None:
+        if _port_gone(exc):
+            # Nothing reaches the motors any more: they hold their last goal until power is cut.
+            logger.error("%s: %s: the motor port is gone; cannot park or release torque", self, exc.__class__.__name__)
+            self._release(park=False, release=False)
+            return
         logger.error("%s: %s: parking and releasing torque", self, exc.__class__.__name__)
         self._release(park=not self._parked)
 
-    def _release(self, park: bool) -> None:
-        """Best effort at every step: a dead bus must not stop the torque release being tried."""
+    def _release(self, park: bool, release: bool = True) -> None:
+        """Best effort at every step: a dead bus must not stop the torque release being tried
+        (``release=False`` only when the port itself is gone: nothing can reach the motors)."""
         self._stop_watchdog()
         hand = self._hand
         if hand is None:
@@ -507,7 +530,8 @@ class OrcaHand(features.OrcaFeaturesMixin, Robot):
         with self._lock:
             if park:
                 self._try("park at neutral", self._park)
-            self._try("release torque", hand.disable_torque)
+            if release:
+                self._try("release torque", hand.disable_torque)
             self._try("close the hand", hand.disconnect)
             self._hand = None
             self._operational = False

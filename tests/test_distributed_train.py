@@ -62,14 +62,14 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def launch(script: list[str], nproc: int, timeout: float = 240) -> str:
+class Launch:
     """``accelerate launch`` with ``nproc`` > 1 CPU processes (``script`` alone for 1; torchrun underneath,
-    the Accelerator made with ``cpu=True`` from ``--policy.device=cpu``, hence gloo); the process group is
-    killed if it runs past ``timeout``, so a hung rendezvous fails the test instead of hanging it."""
-    cmd = (
-        script
-        if nproc == 1
-        else [
+    the Accelerator made with ``cpu=True`` from ``--policy.device=cpu``, hence gloo), started at once so
+    that its start-up overlaps other work; ``wait`` kills the whole process group if it runs past
+    ``timeout``, so a hung rendezvous fails the test instead of hanging it."""
+
+    def __init__(self, script: list[str], nproc: int, log: Path, timeout: float = 240):
+        launcher = [
             str(BIN / "accelerate"),
             "launch",
             "--multi_gpu",  # accelerate's torchrun path; with --cpu it would start one process only
@@ -78,21 +78,23 @@ def launch(script: list[str], nproc: int, timeout: float = 240) -> str:
             "--mixed_precision=no",
             "--dynamo_backend=no",
             f"--main_process_port={_free_port()}",
-            *script,
         ]
-    )
-    env = {**os.environ, "OMP_NUM_THREADS": "1", "HF_HUB_OFFLINE": "1", "CUDA_VISIBLE_DEVICES": ""}
-    proc = subprocess.Popen(
-        cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, start_new_session=True
-    )
-    try:
-        out, _ = proc.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-        out, _ = proc.communicate()
-        pytest.fail(f"{' '.join(cmd)} ran past {timeout} s (killed):\n{out[-3000:]}")
-    assert proc.returncode == 0, f"{' '.join(cmd)} failed ({proc.returncode}):\n{out[-3000:]}"
-    return out
+        self.cmd = script if nproc == 1 else [*launcher, *script]
+        self.log, self.timeout = log, timeout
+        env = {**os.environ, "OMP_NUM_THREADS": "1", "HF_HUB_OFFLINE": "1", "CUDA_VISIBLE_DEVICES": ""}
+        with log.open("w") as f:  # a file, not a pipe: nothing blocks while the test does other work
+            self.proc = subprocess.Popen(self.cmd, stdout=f, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+
+    def wait(self) -> str:
+        try:
+            self.proc.wait(timeout=self.timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(self.proc.pid, signal.SIGKILL)
+            self.proc.wait()
+            pytest.fail(f"{' '.join(self.cmd)} ran past {self.timeout} s (killed):\n{self.log.read_text()[-3000:]}")
+        out = self.log.read_text()
+        assert self.proc.returncode == 0, f"{' '.join(self.cmd)} failed ({self.proc.returncode}):\n{out[-3000:]}"
+        return out
 
 
 def curve(run: Path) -> list[dict[str, float]]:
@@ -112,9 +114,10 @@ def runs(tiny_dataset, tmp_path_factory):
     from orca_lerobot.student.train import main as train_pt
 
     tmp, root = tmp_path_factory.mktemp("ddp"), tiny_dataset["root"]
-    log = launch(["-m", "orca_lerobot.cli", "train-pt", *_args(root, tmp / "two", 8)], nproc=2)
+    two = Launch(["-m", "orca_lerobot.cli", "train-pt", *_args(root, tmp / "two", 8)], 2, tmp / "two.log")
     train_pt(_args(root, tmp / "one", 16))
     train_pt(_args(root, tmp / "one_small", 8))
+    log = two.wait()
     return {"log": log, **{k: curve(tmp / k) for k in ("two", "one", "one_small")}}
 
 
@@ -139,8 +142,10 @@ def test_lerobot_train_two_processes_follow_the_one_process_curve(tiny_dataset, 
 
     extra = ["--policy.push_to_hub=false", "--num_workers=0"]
     root = tiny_dataset["root"]
-    two = losses(launch([str(BIN / "lerobot-train"), *_args(root, tmp_path / "two", 4), *extra], nproc=2))
-    one = losses(launch([str(BIN / "lerobot-train"), *_args(root, tmp_path / "one", 8), *extra], nproc=1))
+    script = [str(BIN / "lerobot-train"), *extra]
+    two = Launch([*script, *_args(root, tmp_path / "two", 4)], 2, tmp_path / "two.log")
+    one = Launch([*script, *_args(root, tmp_path / "one", 8)], 1, tmp_path / "one.log")
+    two, one = losses(two.wait()), losses(one.wait())
     assert len(one) == len(two) == STEPS, (one, two)
     assert max(abs(a - b) for a, b in zip(one, two, strict=True)) <= LEROBOT_TOL, (one, two)
     assert len(set(one)) > 1

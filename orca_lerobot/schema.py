@@ -22,8 +22,9 @@ sensor parameters, who acted and who labelled, seed) live beside it in ``meta/or
 from __future__ import annotations
 
 from orca_lerobot import hand
+from orca_lerobot.constants import CONTROL_HZ
 
-FPS = 20
+FPS = CONTROL_HZ  # one frame per control step
 ROBOT_TYPE = hand.ROBOT_TYPE
 PRIVILEGED_PREFIX = "observation.privileged."
 EPISODE_INFO = "meta/orca_episodes.jsonl"

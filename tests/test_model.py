@@ -88,3 +88,12 @@ def test_fingers_carry_a_heavy_65mm_cube_against_gravity():
     assert d.qpos[adr + 2] > palm_top(m) - 0.02, "the cube fell through the fingers"
     assert max(sag) > np.deg2rad(0.5), "the cube never loaded the fingers"
     assert max(sag) < np.deg2rad(10), f"an MCP sagged {np.rad2deg(max(sag)):.1f} deg under the cube"
+
+
+def test_the_goals_palm_height_is_the_models():
+    """The robots take p* from constants.PALM_TOP_Z; it must be the training model's palm surface."""
+    from orca_lerobot.constants import PALM_TOP_Z, target_position
+
+    for size in (None, 45, 65):
+        assert palm_top(build_model(ModelConfig(cube_size_mm=size))) == pytest.approx(PALM_TOP_Z, abs=1e-9)
+    assert target_position(55)[2] == pytest.approx(PALM_TOP_Z + 0.0275 + 0.001)

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from orca_lerobot.constants import goal_command
 from orca_lerobot.sim import task as T
 
 CFG = T.RewardConfig()
@@ -86,7 +87,7 @@ def test_commands_are_signed_and_bounded():
     assert T.sample_command(T.CommandConfig(fixed_speed=1.5), rng) == 1.5
     neg = [T.sample_command(T.CommandConfig(random_sign=False, direction=-1), rng) for _ in range(50)]
     assert max(neg) <= -0.5
-    c = T.goal_command(np.array([1.5, -1.0]), TARGET)
+    c = goal_command(np.array([1.5, -1.0]), TARGET)
     assert c.shape == (2, 6) and np.allclose(c[:, :2], 0) and np.allclose(c[:, 2], [1.5, -1.0])
     assert np.allclose(c[:, 3:], TARGET)
 

@@ -14,11 +14,10 @@ simulation steps with.
 
 from __future__ import annotations
 
-from functools import cache
-
 import numpy as np
 
 from orca_lerobot import hand, schema
+from orca_lerobot.constants import goal_command, target_position
 
 ACTION_SUFFIX = ".pos"
 
@@ -164,14 +163,8 @@ def to_schema(frame: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     return out
 
 
-@cache
-def default_goal(speed: float, cube_size_mm: int = 55) -> tuple[float, ...]:
-    """The task's goal command [omega* (rad/s), p* (m)] for a signed speed about +z, with the target
-    position the simulation uses (palm centre, cube resting on it), so real and simulated episodes
-    carry the same ``observation.goal``."""
-    from orca_lerobot.sim import task as T
-    from orca_lerobot.sim.model import ModelConfig, build_model, palm_top
-
-    top = palm_top(build_model(ModelConfig(cube_size_mm=cube_size_mm)))
-    target = T.target_position(T.TaskConfig(), top, cube_size_mm)
-    return tuple(float(v) for v in T.goal_command(np.array([speed]), target)[0])
+def default_goal(speed: float, cube_size_mm: float = 55) -> tuple[float, ...]:
+    """The task's goal command [omega* (rad/s), p* (m)] for a signed speed about +z, from the task's
+    constants (the palm centre, the cube resting on it), so real and simulated episodes carry the
+    same ``observation.goal`` and the robot needs no simulator to know it."""
+    return tuple(float(v) for v in goal_command(np.array([speed]), target_position(cube_size_mm))[0])

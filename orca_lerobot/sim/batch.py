@@ -15,6 +15,7 @@ import numpy as np
 
 from orca_lerobot import hand
 from orca_lerobot.command import CommandShaper
+from orca_lerobot.constants import PALM_TOP_Z, goal_command, target_position
 from orca_lerobot.sim import task as T
 from orca_lerobot.sim.metrics import RotationMetrics
 from orca_lerobot.sim.model import (
@@ -24,7 +25,6 @@ from orca_lerobot.sim.model import (
     build_model,
     joint_dof_addr,
     joint_qpos_addr,
-    palm_top,
 )
 from orca_lerobot.sim.pregrasp import PregraspTable
 from orca_lerobot.sim.proxy import PROXY, build_proxy_model, proxy_motor_encoder
@@ -110,9 +110,9 @@ class CubeRotationBatch:
         self.joint_sensors = JointSensors(cfg.joint_sensor, n, CONTROL_DT)
         motor = cfg.motor_encoder if cfg.world == "sim" else proxy_motor_encoder(cfg.motor_encoder)
         self.motor_encoders = MotorEncoders(motor, n, CONTROL_DT)
-        self.palm_top = palm_top(task_model)
+        self.palm_top = PALM_TOP_Z  # the task's constant (a test keeps it the model's palm surface)
         self.pregrasp = PregraspTable(task_model, cfg.task, self.palm_top) if self.has_cube else None
-        self.target = np.tile(T.target_position(cfg.task, self.palm_top, cfg.cube_size_mm), (n, 1))  # p*, per env
+        self.target = np.tile(target_position(cfg.cube_size_mm), (n, 1))  # p*, per env
         self.home = cfg.task.home_pose()
         self.max_steps = cfg.task.max_episode_steps
         # per-env task state
@@ -162,8 +162,7 @@ class CubeRotationBatch:
         if self.has_cube:
             size = self.cube_size_mm[ids]
             home = self.pregrasp.pose(size)
-            self.target[ids] = T.target_position(task, self.palm_top, size)
-            self.target[ids, :2] += self.pregrasp.xy_offset(size)
+            self.target[ids] = target_position(size)
         q0 = np.stack([home[k] + self.rngs[i].normal(0.0, 0.02, hand.NUM_JOINTS) for k, i in enumerate(ids)])
         q0 = hand.clamp_to_rom(q0)
         if task.lock_wrist:
@@ -219,6 +218,7 @@ class CubeRotationBatch:
         corners = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
         low = half * (quat_to_mat(quats) @ corners.T)[:, 2, :].min(-1)  # lowest corner, relative to the centre
         pos = self.target[ids].copy()
+        pos[:, :2] += self.pregrasp.xy_offset(self.cube_size_mm[ids])  # clear of the thumb base
         jitter = task.reset_xy_jitter
         pos[:, :2] += np.stack([self.rngs[i].uniform(-jitter, jitter, 2) for i in ids])
         pos[:, 2] = self.palm_top + 0.002 - low
@@ -248,7 +248,7 @@ class CubeRotationBatch:
         else:
             cube_pos = self.target.copy()
             drop = np.zeros(self.n, dtype=bool)
-        omega_cmd = T.goal_command(self.speed, self.target)[:, :3]
+        omega_cmd = goal_command(self.speed, self.target)[:, :3]
         terms = T.reward_terms(
             self.cfg.task.reward,
             cube_pos,
@@ -332,7 +332,7 @@ class CubeRotationBatch:
         else:
             cube_pos, cube_quat = self.target.copy(), np.tile([1.0, 0, 0, 0], (self.n, 1))
             cube_linvel = np.zeros((self.n, 3))
-        goal = T.goal_command(self.speed, self.target)
+        goal = goal_command(self.speed, self.target)
         obs = {
             **{k: v.copy() for k, v in self.sensor.items()},
             "prev_action": hand.action_to_joint(self.prev_action),  # previous joint targets (rad)

@@ -14,11 +14,9 @@ import mujoco
 import numpy as np
 
 from orca_lerobot import hand
+from orca_lerobot.constants import CONTROL_DT, DECIMATION, PHYSICS_DT  # noqa: F401  (defined in constants)
 from orca_lerobot.sim.orca_v1_geometry import BODIES, CONTACT_EXCLUDES, FINGERTIPS
 
-PHYSICS_DT = 1.0 / 120.0
-DECIMATION = 6
-CONTROL_DT = PHYSICS_DT * DECIMATION
 CUBE_SIZES_MM = (45, 55, 65)  # the paper's cubes
 CUBE_SIZE_RANGE_MM = (40.0, 70.0)  # any size in between can be built or drawn per env
 CUBE_DENSITY = 500.0  # kg/m^3: a 3D-printed (PLA, sparse infill) or wooden cube; 55 mm -> 83 g

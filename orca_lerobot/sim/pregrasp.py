@@ -4,8 +4,8 @@ The pre-grasp was found for the 55 mm cube (fingertips about 4 mm from its sides
 placed in it starts inside the fingers (by 1-3 mm, more with the placement's jitter) and inside
 the thumb's base link, and the solver throws it. For each size, once on a 1 mm grid (then
 interpolated), by bisection with MuJoCo's geom distance, for the cube at the largest reset yaw:
-1. the cube's xy target moves away from the thumb base until the base clears it by
-   ``open_clearance`` (p* is then this placement: the palm's free centre for that size);
+1. the cube's placement moves away from the thumb base until the base clears it by
+   ``open_clearance`` (p* stays the palm's centre: the placement is only where a reset puts it);
 2. the pose is ``home + t (open - home)`` with the smallest ``t`` in [0, 1] at which every other
    finger link clears the resting cube by ``open_clearance``.
 """
@@ -17,9 +17,10 @@ import copy
 import mujoco
 import numpy as np
 
+from orca_lerobot.constants import target_position
 from orca_lerobot.sim.model import CUBE_SIZE_RANGE_MM, joint_qpos_addr
 from orca_lerobot.sim.rotations import yaw_quat
-from orca_lerobot.sim.task import TaskConfig, target_position
+from orca_lerobot.sim.task import TaskConfig
 
 PALM_BODIES = ("right_tower", "right_palm")  # the cube rests on these: not fingers to clear
 THUMB_BASE = "right_thumb_mp_col0"  # fixed beside the palm's centre: the cube moves away from it
@@ -49,7 +50,7 @@ class PregraspTable:
         palm = {m.body(b).id for b in PALM_BODIES}
         fingers = [g for g in range(m.ngeom) if g not in (cube, base) and m.geom_bodyid[g] not in palm]
         adr = m.jnt_qposadr[m.joint("cube").id]
-        centre = target_position(cfg, top, size_mm)
+        centre = target_position(size_mm)
         centre[2] = top + 0.002 + size_mm / 2000.0
         yaws = [yaw_quat(np.deg2rad(y)) for y in (-cfg.reset_yaw_deg, cfg.reset_yaw_deg)]  # the worst reset yaws
         jq, frame = joint_qpos_addr(m), np.zeros(6)

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from orca_lerobot import hand
-from orca_lerobot.sim.model import CONTROL_DT
+from orca_lerobot.constants import CONTROL_DT
 
 
 @dataclass(frozen=True)
@@ -92,7 +92,6 @@ class TaskConfig:
     # until every finger clears the cube by open_clearance (m): home_pose_for.
     open_flexion_scale: float = 0.3
     open_clearance: float = 0.005  # > the placement jitter (2 mm per axis) and the pose noise
-    target_xy: tuple[float, float] = (-0.01, 0.015)  # free palm centre, clear of the thumb base (m)
     drop_below: float = 0.0  # cube centre below the palm surface + this (m) is a drop
     drop_radius: float = 0.08  # cube centre farther than this from the target in xy (m) is a drop
     # A pre-grasp: every fingertip about 4 mm from the resting 55 mm cube's sides (found by a
@@ -153,15 +152,6 @@ def sample_command(cfg: CommandConfig, rng: np.random.Generator) -> float:
     return float(m * (rng.choice([-1.0, 1.0]) if cfg.random_sign else cfg.direction))
 
 
-def goal_command(speed: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """(N,) signed speeds and a (3,) or (N, 3) target to the (N, 6) goal command [omega*, p*]."""
-    n = len(speed)
-    c = np.zeros((n, 6))
-    c[:, 2] = speed
-    c[:, 3:] = target
-    return c
-
-
 def reward_terms(
     cfg: RewardConfig,
     cube_pos: np.ndarray,
@@ -191,15 +181,6 @@ def reward_terms(
         "rate": cfg.w_rate * np.sum((action - action_prev) ** 2, axis=-1),
         "drop": cfg.w_drop * (np.zeros(len(dist)) if drop is None else drop.astype(float)),
     }
-
-
-def target_position(cfg: TaskConfig, palm_top: float, cube_size_mm: float | np.ndarray | None) -> np.ndarray:
-    """p*: the palm centre, the cube resting on the palm; (3,) for one size, (N, 3) for N sizes."""
-    half = np.asarray(0.0 if cube_size_mm is None else cube_size_mm, dtype=float) / 2000.0
-    out = np.zeros((*half.shape, 3))
-    out[..., :2] = cfg.target_xy
-    out[..., 2] = palm_top + half + 0.001
-    return out
 
 
 def dropped(cfg: TaskConfig, cube_pos: np.ndarray, target: np.ndarray, palm_top: float) -> np.ndarray:

@@ -159,6 +159,17 @@ def cmd_validate_dataset(args: argparse.Namespace, rest: list[str]) -> None:
     print(f"validate-dataset: {args.path}: OK")
 
 
+def cmd_push_policy(args: argparse.Namespace, rest: list[str]) -> None:
+    from orca_lerobot.data.hub import HubUnavailableError
+    from orca_lerobot.ship.hub import push_policy
+
+    try:
+        url = push_policy(args.path, args.repo_id, private=args.private)
+    except HubUnavailableError as exc:
+        raise SystemExit(f"push-policy: {exc}") from None
+    print(f"pushed {args.path} -> {url}")
+
+
 def cmd_push_dataset(args: argparse.Namespace, rest: list[str]) -> None:
     from orca_lerobot.data.hub import HubUnavailableError, push_dataset
     from orca_lerobot.data.validate import ValidationError
@@ -277,6 +288,14 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--expect", choices=("sim", "real"), help="sim: every privileged key; real: object pose at most")
     p.add_argument("--no-load", action="store_true", help="skip the LeRobotDataset load")
     p.set_defaults(func=cmd_validate_dataset)
+
+    p = sub.add_parser("push-policy", help="a policy folder (weights, processors, card) to the Hugging Face Hub")
+    p.add_argument(
+        "path", help="the policy folder, e.g. outputs/train/pt_motor_w3_s1/checkpoints/last/pretrained_model"
+    )
+    p.add_argument("--repo-id", required=True, help="user/name or org/name")
+    p.add_argument("--private", action="store_true")
+    p.set_defaults(func=cmd_push_policy)
 
     p = sub.add_parser("push-dataset", help="a dataset (validated, with its card) to the Hugging Face Hub")
     p.add_argument("path", help="the dataset folder")

@@ -54,10 +54,32 @@ def read_policy_config(path: Path) -> dict:
     return cfg
 
 
+HUB_CACHE = Path("outputs/hub")
+
+
+def resolve_policy_dir(path: str | Path) -> Path:
+    """A local folder as is; a Hub repo id (``user/name``, not a local path) downloaded once into
+    ``outputs/hub/<user>/<name>`` after the Hub preflight, which fails at once when offline."""
+    p = Path(path)
+    local_looking = p.exists() or p.parts[0] in (".", "/", "..") or Path(p.parts[0]).exists()
+    if local_looking or str(path).count("/") != 1:
+        return p  # a folder here (a missing config.json is then named as such, not as a Hub error)
+    local = HUB_CACHE / str(path)
+    if (local / "config.json").is_file():
+        return local
+    from orca_lerobot.data.hub import hub_preflight
+
+    hub_preflight()
+    from huggingface_hub import snapshot_download
+
+    snapshot_download(str(path), repo_type="model", local_dir=str(local))
+    return local
+
+
 def load_policy(path: str | Path) -> BatchPolicy:
     """A shipped PPO folder (config.json type orca_rsl_rl_mlp), a pair of direction specialists
-    (orca_rsl_rl_pair) or a LeRobot pretrained_model."""
-    path = Path(path)
+    (orca_rsl_rl_pair) or a LeRobot pretrained_model; a Hub repo id is fetched first."""
+    path = resolve_policy_dir(path)
     kind = read_policy_config(path).get("type")
     from orca_lerobot.rollout.rsl_rl_policy import (
         PAIR_KIND,

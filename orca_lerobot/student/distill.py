@@ -361,7 +361,10 @@ def _duration(s: float) -> str:
 
 def distill(cfg: DistillConfig) -> dict[str, Any]:
     """Run (or resume) every round; returns the final dataset and student and the wall times."""
+    import torch
+
     t0 = time.perf_counter()
+    threads = torch.get_num_threads()  # collect sets its own (1, for small-batch inference); training gets these
     if not cfg.recipes:
         raise DistillError("recipes: no round to run")
     for path in [*cfg.recipes, cfg.student, *([cfg.budget] if cfg.budget else [])]:
@@ -386,6 +389,8 @@ def distill(cfg: DistillConfig) -> dict[str, Any]:
         for name in todo:
             if not done(state, k, name):
                 bar.set_postfix_str(name)
+                if name == "train":
+                    torch.set_num_threads(threads)
                 RUNNERS[name](cfg, state, k)
             bar.update(1)
         bar.close()

@@ -8,7 +8,8 @@ subprocess per (variant, seed), into ``outputs/train/<name>_s<seed>`` (its log b
 PT-Motor) are shipped to ``policies/<name>`` (``ship-policy``: the folder, its loss plot, the
 evaluation and its model card); every other run stays under ``outputs/`` (out of git).
 
-A shipped name (``policies/<name>/model.safetensors``) is not retrained unless ``--overwrite``; a
+A shipped name (``policies/<name>/model.safetensors``) trained on the same dataset is not retrained
+unless ``--overwrite``; one trained on another dataset is refused (``--overwrite`` replaces it); a
 finished run that this script made with the same train-pt arguments (the first line of its log) is
 reused; any other non-empty run folder is refused before any work.  ``--overwrite`` removes only
 folders this script or train-pt wrote.  Any other ``--key=value`` is passed to train-pt as is
@@ -162,6 +163,12 @@ def is_train_pt_run(run: Path) -> bool:
     return run.is_dir() and ((run / "loss_curve.csv").is_file() or (run / "checkpoints").is_dir())
 
 
+def shipped_dataset(shipped: Path) -> str | None:
+    """The dataset root a shipped policy was trained on (its train_config.json), None if it does not say."""
+    cfg = shipped / "train_config.json"
+    return json.loads(cfg.read_text()).get("dataset", {}).get("root") if cfg.is_file() else None
+
+
 def ships(name: str, seed: int, args: argparse.Namespace) -> bool:
     return seed == 0 and name in args.ship
 
@@ -174,7 +181,11 @@ def plan(args: argparse.Namespace, extra: list[str]) -> dict[tuple[str, int], st
             run, shipped = Path(args.train_root) / run_name(name, seed), Path(args.policies) / name
             busy = run.exists() and any(run.iterdir())
             if ships(name, seed, args) and (shipped / "model.safetensors").exists() and not args.overwrite:
-                todo[(name, seed)] = "skip"
+                trained_on = shipped_dataset(shipped)
+                if trained_on in (None, str(dataset(name, args)[1])):
+                    todo[(name, seed)] = "skip"
+                else:  # e.g. the behaviour-cloning students, with the DAgger dataset asked for
+                    blocked.append(f"{shipped} (trained on {trained_on}, not {dataset(name, args)[1]})")
             elif busy and not args.overwrite:
                 if finished_as_asked(run, name, seed, args, extra):
                     todo[(name, seed)] = "reuse"

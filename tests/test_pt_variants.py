@@ -116,3 +116,21 @@ def test_a_broken_variant_or_budget_file_is_named(tmp_path):
     budget.write_text("steps: 5\nbatch_size: 8\npolicy:\n  n_obs_steps: 3\n")
     with pytest.raises(variants.VariantConfigError, match=f"{budget}: policy.n_obs_steps belongs in a variant file"):
         variants.read_budget(budget)
+
+
+def test_a_policy_shipped_from_another_dataset_is_not_silently_kept(tmp_path):
+    import json
+
+    mod = _script()
+    shipped = tmp_path / "policies" / "pt_joint"
+    shipped.mkdir(parents=True)
+    (shipped / "model.safetensors").write_bytes(b"")
+    (shipped / "train_config.json").write_text(json.dumps({"dataset": {"root": "outputs/datasets/bc"}}))
+    base = ["--names", "pt_joint", "--policies", str(tmp_path / "policies"), "--train-root", str(tmp_path / "t")]
+    args, extra = mod.parse([*base, "--dataset-root", "outputs/datasets/bc"])
+    assert mod.plan(args, extra) == {("pt_joint", 0): "skip"}
+    args, extra = mod.parse([*base, "--dataset-root", "outputs/distill/pt_joint/datasets/aggregate2"])
+    with pytest.raises(SystemExit, match="pt_joint .trained on outputs/datasets/bc, not outputs/distill"):
+        mod.plan(args, extra)
+    args, extra = mod.parse([*base, "--dataset-root", "outputs/distill/pt_joint/datasets/aggregate2", "--overwrite"])
+    assert mod.plan(args, extra) == {("pt_joint", 0): "train"}

@@ -154,3 +154,29 @@ def test_residual_actions_are_around_home_and_ship_with_the_policy(tmp_path):
 
     groups = TensorDict({"teacher": torch.randn(2, 81)}, batch_size=[2])
     assert np.allclose(hand.action_to_joint(policy.act(groups)), home)
+
+
+def test_a_run_starts_from_a_shipped_actor_and_refuses_another_architecture(tmp_path):
+    """--init_from: how a run continues where only the shipped weights are (runs/ is local state)."""
+    import draccus
+    import pytest
+    from safetensors.torch import load_file
+
+    from orca_lerobot.rollout.action_space import ActionMap
+    from orca_lerobot.rollout.vecenv import OrcaVecEnv
+    from orca_lerobot.teacher.config import TrainConfig
+    from orca_lerobot.teacher.policy import export_random_actor
+    from orca_lerobot.teacher.train import TeacherRunner, export, init_actor
+
+    def runner(name: str) -> TeacherRunner:
+        cfg = draccus.parse(TrainConfig, args=[f"--run_dir={tmp_path / name}", *TINY])
+        amap = ActionMap.from_scale(cfg.action_scale, cfg.sim.task.home_pose())
+        return TeacherRunner(OrcaVecEnv(cfg.sim, actor=cfg.actor, action_map=amap), cfg)
+
+    shipped = export(runner("donor"), tmp_path / "shipped")
+    fresh = runner("fresh")
+    init_actor(fresh, shipped)
+    got = fresh.alg.get_policy().state_dict()
+    assert all(torch.equal(got[k], v) for k, v in load_file(shipped / "model.safetensors").items())
+    with pytest.raises(ValueError, match="another architecture"):
+        init_actor(fresh, export_random_actor(tmp_path / "big"))  # the paper's (512, 512, 256, 128) actor

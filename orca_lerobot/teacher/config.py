@@ -45,6 +45,10 @@ class TrainConfig:
     ppo: PPOConfig = field(default_factory=PPOConfig)
     max_iterations: int = 20000
     wall_minutes: float | None = None  # stop this chunk after so many minutes (then --resume)
+    # Start the actor from a shipped policy folder's weights (its observation normalizer included;
+    # the critic and the optimizer start fresh): how a run continues on a machine without the run's
+    # local checkpoint, e.g. --init_from policies/teacher/neg. Ignored by --resume.
+    init_from: str | None = None
     checkpoint_minutes: float = 3.0
     eval_interval: int = 50  # iterations between deterministic evaluations (the learning curve)
     eval_envs: int = 8

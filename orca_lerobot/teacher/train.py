@@ -294,6 +294,8 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         print(f"resumed {resumed} at iteration {runner.current_learning_iteration}", flush=True)
     elif (existing := find_checkpoint(run_dir)) is not None:
         raise FileExistsError(f"{existing} exists: pass --resume, or choose another run_dir")
+    elif cfg.init_from:
+        init_actor(runner, cfg.init_from)
     env_only = measure_env_only(env)
     (run_dir / "throughput.json").write_text(json.dumps({"env_only_steps_per_s": round(env_only)}) + "\n")
     print(f"env-only throughput: {env_only:.0f} env steps/s (random actions, no learning)", flush=True)
@@ -312,6 +314,18 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
             runner.logger.writer.flush()
     export(runner, run_dir / "policy")
     return run_dir
+
+
+def init_actor(runner: TeacherRunner, folder: str | Path) -> None:
+    """The actor's weights from a shipped PPO folder of the same actor and architecture."""
+    shipped = RslRlPolicy.from_dir(folder)
+    if shipped.actor != runner.train_cfg.actor:
+        raise ValueError(f"--init_from {folder}: a {shipped.actor!r} actor, this run trains {runner.train_cfg.actor!r}")
+    try:
+        runner.alg.get_policy().load_state_dict(shipped.model.state_dict(), strict=True)
+    except RuntimeError as exc:
+        raise ValueError(f"--init_from {folder}: another architecture than this run's ({exc})") from None
+    print(f"actor initialized from {folder}", flush=True)
 
 
 def export(runner: TeacherRunner, out: Path) -> Path:

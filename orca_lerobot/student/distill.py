@@ -104,7 +104,7 @@ def fingerprint(cfg: DistillConfig) -> dict[str, str]:
         out[f"file {path}"] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
     teacher = Path(cfg.teacher)  # a teacher shipped anew would label later rounds differently
     for f in sorted(teacher.rglob("*")):
-        if f.is_file() and f.suffix in (".json", ".safetensors"):
+        if f.is_file() and f.name in ("config.json", "model.safetensors"):  # not its card or eval.json
             out[f"teacher {f.relative_to(teacher)}"] = hashlib.sha256(f.read_bytes()).hexdigest()
     return out
 

@@ -243,6 +243,8 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--overwrite", action="store_true")
     p.set_defaults(func=cmd_to_schema)
 
+    from orca_lerobot.protocol import PROTOCOL as P
+
     p = sub.add_parser("ship-policy", help="a PPO or train-pt run -> policies/<name>, evaluated, with its model card")
     p.add_argument(
         "--run",
@@ -252,14 +254,11 @@ def main(argv: list[str] | None = None) -> None:
         "train-teacher run) for the teacher pair",
     )
     p.add_argument("--out", required=True, help="e.g. policies/teacher")
-    p.add_argument("--trials", type=int, default=3)
-    p.add_argument("--seconds", type=float, default=60.0)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--trials", type=int, default=P.trials)
+    p.add_argument("--seconds", type=float, default=P.seconds)
+    p.add_argument("--seed", type=int, default=P.seed)
     p.set_defaults(func=cmd_ship_policy)
 
-    from orca_lerobot.protocol import EvalProtocol
-
-    P = EvalProtocol()
     p = sub.add_parser("evaluate", help="one cell of the protocol: RPM, RA, DFSR, DC, omega_z with 95% intervals")
     p.add_argument("--policy", required=True, help="a policy folder (PPO, PPO pair or LeRobot pretrained_model)")
     p.add_argument("--cube", type=float, default=P.cube_size_mm, help="cube edge in mm, 40-70")

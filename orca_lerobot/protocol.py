@@ -50,3 +50,6 @@ class EvalProtocol:
     @property
     def trial_seeds(self) -> range:
         return range(self.seed, self.seed + self.trials)
+
+
+PROTOCOL = EvalProtocol()  # the defaults, for modules that read one value

@@ -17,6 +17,7 @@ from lerobot.configs import FeatureType, PolicyFeature
 from lerobot.envs.configs import EnvConfig
 
 from orca_lerobot import schema
+from orca_lerobot.protocol import PROTOCOL
 from orca_lerobot.sim.gym_env import STUDENT_KEYS
 
 GYM_ID = "OrcaCubeRotateZ-v0"
@@ -45,9 +46,9 @@ if GYM_ID not in gym.registry:
 class OrcaCubeEnv(EnvConfig):
     task: str | None = GYM_ID
     fps: int = schema.FPS
-    cube_size_mm: int = 55
-    speed: float = 1.5  # signed rad/s about +z
-    episode_seconds: float = 60.0  # the paper's trial
+    cube_size_mm: float = PROTOCOL.cube_size_mm
+    speed: float = PROTOCOL.signed_speed  # signed rad/s about +z
+    episode_seconds: float = PROTOCOL.seconds  # the paper's trial
     # lerobot-eval does not aggregate custom metrics: each episode's RPM, RA, DFSR, DC go here
     metrics_log: str | None = None
     features: dict[str, PolicyFeature] = field(

@@ -23,6 +23,7 @@ from tensordict import TensorDict
 
 from orca_lerobot import hand
 from orca_lerobot.eval import paper
+from orca_lerobot.protocol import PROTOCOL
 from orca_lerobot.rollout.trials import BatchPolicy, run_trials, trial_sim_config
 
 AXES = ("x", "y", "z")
@@ -131,9 +132,9 @@ def rollout(
     models: Mapping[str, Path],
     envs: int = paper.RECON_ENVS,
     seconds: float = 20.0,
-    cube_mm: int = 55,
-    seed: int = 0,
-    speed: float = 1.5,
+    cube_mm: float = PROTOCOL.cube_size_mm,
+    seed: int = PROTOCOL.seed,
+    speed: float = PROTOCOL.speed,
     driver: Path | None = None,
     progress: bool = True,
 ) -> dict:
@@ -205,9 +206,9 @@ def evaluate(
     out_dir: Path,
     envs: int = paper.RECON_ENVS,
     seconds: float = 20.0,
-    cube_mm: int = 55,
-    seed: int = 0,
-    speed: float = 1.5,
+    cube_mm: float = PROTOCOL.cube_size_mm,
+    seed: int = PROTOCOL.seed,
+    speed: float = PROTOCOL.speed,
     driver: Path | None = None,
     progress: bool = True,
 ) -> dict:

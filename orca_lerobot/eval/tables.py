@@ -20,6 +20,7 @@ import numpy as np
 from tqdm import tqdm
 
 from orca_lerobot.eval import paper
+from orca_lerobot.protocol import PROTOCOL
 from orca_lerobot.rollout.trials import run_trials, trial_sim_config
 
 
@@ -99,10 +100,10 @@ def policy_folders(root: str | Path, names: Sequence[str] | None = None) -> dict
 # ---------------------------------------------------------------------------------------------- evaluation
 @dataclass
 class EvalBudget:
-    trials: int = paper.TRIALS
-    seconds: float = paper.TRIAL_SECONDS
-    seed: int = 0
-    speed: float = 1.5  # |omega*| (rad/s), as `orca-lerobot evaluate`'s default
+    trials: int = PROTOCOL.trials
+    seconds: float = PROTOCOL.seconds
+    seed: int = PROTOCOL.seed
+    speed: float = PROTOCOL.speed  # |omega*| (rad/s)
 
 
 @dataclass

@@ -22,6 +22,7 @@ import numpy as np
 from tensordict import TensorDict
 
 from orca_lerobot import hand
+from orca_lerobot.protocol import PROTOCOL
 from orca_lerobot.rollout.trials import BatchPolicy, run_trials, trial_sim_config
 
 CONDITIONS: dict[str, int | None] = {"no cube": None, "45 mm": 45, "55 mm": 55, "65 mm": 65}
@@ -114,8 +115,8 @@ def evaluate(
     policy_dir: Path | None = None,
     envs: int = 2,
     seconds: float = 20.0,
-    seed: int = 0,
-    speed: float = 1.5,
+    seed: int = PROTOCOL.seed,
+    speed: float = PROTOCOL.speed,
     progress: bool = True,
 ) -> dict:
     """Every condition, scored and plotted; writes tracking.json.  No policy: the scripted sweep."""

@@ -6,12 +6,12 @@ import json
 from pathlib import Path
 
 from orca_lerobot.eval.evaluate import evaluate_policy
-from orca_lerobot.protocol import EvalProtocol
+from orca_lerobot.protocol import PROTOCOL, EvalProtocol
 from orca_lerobot.rollout.trials import format_metrics, mean_pm_std
 from orca_lerobot.sim.metrics import strict_json
 
 CUBES = (55, 65)
-SPEED = 1.5  # rad/s about +z, `orca-lerobot evaluate`'s default
+SPEED = PROTOCOL.speed  # rad/s about +z
 
 
 def evaluate_cubes(out: Path, trials: int, seconds: float, seed: int) -> dict[int, dict]:

@@ -15,13 +15,13 @@ from pathlib import Path
 
 from orca_lerobot.eval.cache import CACHE_DIR
 from orca_lerobot.eval.cell import evaluate_cell
-from orca_lerobot.protocol import EvalProtocol
+from orca_lerobot.protocol import PROTOCOL, EvalProtocol
 from orca_lerobot.rollout.load import check_finite_weights
 from orca_lerobot.rollout.rsl_rl_policy import PAIR_MEMBERS, export_pair
 
 # The targets' cells: each cube size in both directions at 1.5 rad/s, and command tracking at 55 mm.
-TARGET_CELLS = [(cube, 1.5, d) for cube in (45, 55, 65) for d in ("+z", "-z")]
-TRACKING_CELLS = [(55, speed, d) for speed in (0.5, 1.0) for d in ("+z", "-z")]
+TARGET_CELLS = [(cube, PROTOCOL.speed, d) for cube in (45, 55, 65) for d in ("+z", "-z")]
+TRACKING_CELLS = [(PROTOCOL.cube_size_mm, speed, d) for speed in (0.5, 1.0) for d in ("+z", "-z")]
 
 
 def run_direction(run_dir: Path) -> str:
@@ -31,9 +31,6 @@ def run_direction(run_dir: Path) -> str:
     if command.get("random_sign"):
         raise ValueError(f"{run_dir}: trained with a random sign; a direction pair needs one run per sign")
     return "pos" if int(command.get("direction", 1)) > 0 else "neg"
-
-
-PROTOCOL = EvalProtocol()
 
 
 def ship_pair(

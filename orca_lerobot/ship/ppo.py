@@ -10,6 +10,7 @@ import json
 import shutil
 from pathlib import Path
 
+from orca_lerobot.protocol import PROTOCOL
 from orca_lerobot.rollout.load import check_finite_weights
 from orca_lerobot.ship.common import eval_commands, eval_section, evaluate_cubes, summary_line
 
@@ -21,7 +22,13 @@ CONFIGS = {
 }
 
 
-def ship_ppo(run_dir: str | Path, out: str | Path, trials: int = 3, seconds: float = 60.0, seed: int = 0) -> Path:
+def ship_ppo(
+    run_dir: str | Path,
+    out: str | Path,
+    trials: int = PROTOCOL.trials,
+    seconds: float = PROTOCOL.seconds,
+    seed: int = PROTOCOL.seed,
+) -> Path:
     """Ship a train-teacher run (its exported ``run_dir/policy``) into ``out``."""
     run_dir, out = Path(run_dir), Path(out)
     src = run_dir / "policy"

@@ -17,6 +17,7 @@ import math
 import shutil
 from pathlib import Path
 
+from orca_lerobot.protocol import PROTOCOL
 from orca_lerobot.rollout.load import check_finite_weights
 from orca_lerobot.ship.common import CUBES, eval_commands, eval_section, evaluate_cubes, summary_line
 from orca_lerobot.student.variants import VARIANT_KEYS, variant_name, variant_title
@@ -46,7 +47,13 @@ def is_pt_run(run_dir: str | Path) -> bool:
     return cfg.is_file() and json.loads(cfg.read_text()).get("type") == "pt"
 
 
-def ship_pt(run_dir: str | Path, out: str | Path, trials: int = 3, seconds: float = 60.0, seed: int = 0) -> Path:
+def ship_pt(
+    run_dir: str | Path,
+    out: str | Path,
+    trials: int = PROTOCOL.trials,
+    seconds: float = PROTOCOL.seconds,
+    seed: int = PROTOCOL.seed,
+) -> Path:
     run_dir, out = Path(run_dir), Path(out)
     src = run_dir / PRETRAINED
     if not is_pt_run(run_dir):

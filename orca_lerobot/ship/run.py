@@ -8,13 +8,18 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from orca_lerobot.protocol import PROTOCOL
 from orca_lerobot.ship.pair import ship_pair
 from orca_lerobot.ship.ppo import ship_ppo
 from orca_lerobot.ship.pt import is_pt_run, ship_pt
 
 
 def ship(
-    runs: str | Path | list[str | Path], out: str | Path, trials: int = 3, seconds: float = 60.0, seed: int = 0
+    runs: str | Path | list[str | Path],
+    out: str | Path,
+    trials: int = PROTOCOL.trials,
+    seconds: float = PROTOCOL.seconds,
+    seed: int = PROTOCOL.seed,
 ) -> Path:
     runs = [Path(runs)] if isinstance(runs, str | Path) else [Path(r) for r in runs]
     if len(runs) == 2:

@@ -21,6 +21,7 @@ import numpy as np
 import torch
 from rsl_rl.runners import OnPolicyRunner
 
+from orca_lerobot.protocol import PROTOCOL
 from orca_lerobot.rollout.action_space import ActionMap
 from orca_lerobot.rollout.rsl_rl_policy import RslRlPolicy, actor_model_cfg, export_policy
 from orca_lerobot.rollout.trials import format_metrics, run_trials, trial_sim_config
@@ -52,7 +53,7 @@ CURVE_FIELDS = (
 # The learning curve's evaluations: (column suffix, signed command rad/s, cube mm or None for the
 # run's own cube). eval_rpm / eval_rpm_neg are +z / -z at the run's cube; the 45 and 65 mm columns
 # are in the run's trained direction (+z for a random sign).
-EVAL_CELLS = (("", 1.5, None), ("_neg", -1.5, None), ("_45", None, 45), ("_65", None, 65))
+EVAL_CELLS = (("", PROTOCOL.speed, None), ("_neg", -PROTOCOL.speed, None), ("_45", None, 45), ("_65", None, 65))
 
 
 class BudgetExceeded(Exception):
@@ -194,7 +195,7 @@ class TeacherRunner(OnPolicyRunner):
                     cfg.eval_envs,
                     cfg.eval_seconds,
                     10_000,
-                    speed if speed is not None else 1.5 * trained,
+                    speed if speed is not None else PROTOCOL.speed * trained,
                     nthread=1,
                     base=cfg.sim,
                 )

@@ -8,6 +8,7 @@ from pathlib import Path
 from lerobot.robots.config import RobotConfig
 
 from orca_lerobot import hand
+from orca_lerobot.protocol import PROTOCOL
 
 # The simulation's EMA coefficient (orca_lerobot.sim.task.TaskConfig.ema_alpha); a policy trained
 # there expects its targets smoothed the same way on the hand.  Kept as a literal so that the
@@ -48,8 +49,8 @@ class OrcaHandConfig(RobotConfig):
     # Duration of the move to orca-core's neutral pose when parking (s).
     park_s: float = 1.0
     # observation.goal: commanded cube speed about +z (rad/s) and the cube the target assumes.
-    goal_speed: float = 1.0
-    cube_size_mm: int = 55
+    goal_speed: float = PROTOCOL.signed_speed  # the evaluation protocol's command
+    cube_size_mm: float = PROTOCOL.cube_size_mm
     # calibrate(): restrict orca-core's calibration to these joints (None: all).
     calibrate_joints: list[str] | None = None
     # orca-core's in-memory MockOrcaHand / MockOrcaHandJointFeedback: no serial I/O.

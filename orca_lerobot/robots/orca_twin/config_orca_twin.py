@@ -6,11 +6,13 @@ from dataclasses import dataclass
 
 from lerobot.robots.config import RobotConfig
 
+from orca_lerobot.protocol import PROTOCOL
+
 
 @RobotConfig.register_subclass("orca_twin")
 @dataclass
 class OrcaTwinConfig(RobotConfig):
-    cube_size_mm: int = 55
+    cube_size_mm: float = PROTOCOL.cube_size_mm
     seed: int = 0
     # Commanded cube speed about +z (rad/s); None: drawn at connect, as in training.
     goal_speed: float | None = None

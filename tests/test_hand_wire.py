@@ -526,3 +526,71 @@ def test_lerobot_record_on_the_emulated_hand_keeps_its_saved_episode_when_the_po
     ds = LeRobotDataset("local/wire", root=root)
     assert ds.num_episodes == 1 and 15 <= ds.num_frames <= 21
     assert ds.features["observation.state"]["names"] == features.state_names()
+
+
+# ---------------------------------------------------------------------- ROS 2 logs in the ORCA bridges' layout
+
+
+def test_a_recording_of_the_emulated_hand_as_an_orca_ros2_bag_ingests_to_the_same_frames(hand, make_robot, tmp_path):
+    """Record the hand directly, write it as ORCA's ROS 2 bridges publish it (/orca_hand/joint_states
+    JointState and /orca_hand/command Float64MultiArray, orca-core names and order, radians), ingest
+    it with the preset, validate it: every frame is the recording's, sample-and-hold at 20 Hz."""
+    from pathlib import Path
+
+    import draccus
+    from mcap_ros2.writer import Writer
+
+    from orca_lerobot import hand as H
+    from orca_lerobot.data import mcap_ingest as M
+    from orca_lerobot.data.validate import validate_dataset
+    from orca_lerobot.emulator.physics import orca_v1_config
+
+    ids = orca_v1_config()["joint_ids"]
+    order = [H.joint_index(n) for n in ids]
+    robot = make_robot(hand)
+    robot.connect()
+    q0, i = robot.shaper.prev_command.copy(), H.joint_index(MCP)
+    commands, states = [], []  # (log time ns, joint-table radians)
+    for k in range(40):
+        t0 = time.monotonic()
+        target = q0.copy()
+        target[i] += 0.3 * np.sin(2 * np.pi * k / 20)
+        commands.append((time.time_ns(), act(robot, target)))
+        states.append((time.time_ns(), joints(robot.get_observation(), "motor_pos")))
+        time.sleep(max(0.0, 0.05 - (time.monotonic() - t0)))
+    robot.disconnect()
+    bag = tmp_path / "orca_ros2.mcap"
+    with bag.open("wb") as f:
+        writer = Writer(f)
+        js = writer.register_msgdef(M.JOINT_STATE, M.JOINT_STATE_MSGDEF)
+        arr = writer.register_msgdef(M.FLOAT64_MULTIARRAY, M.FLOAT64_MULTIARRAY_MSGDEF)
+        for (tc, cmd), (ts, state) in zip(commands, states, strict=True):
+            msg = {"layout": {"dim": [], "data_offset": 0}, "data": cmd[order].tolist()}
+            writer.write_message("/orca_hand/command", arr, msg, log_time=tc, publish_time=tc)
+            stamp = {"sec": ts // 1_000_000_000, "nanosec": ts % 1_000_000_000}
+            msg = {"header": {"stamp": stamp, "frame_id": ""}, "name": ids, "position": state[order].tolist()}
+            writer.write_message("/orca_hand/joint_states", js, {**msg, "velocity": [], "effort": []}, ts, ts)
+        writer.finish()
+    preset = Path(__file__).parent.parent / "configs" / "mcap_ingest_orca_ros2.yaml"
+    cfg = draccus.parse(M.McapIngestConfig, config_path=str(preset), args=[])
+    out = M.ingest_mcap([bag], tmp_path / "dataset", cfg)
+    assert validate_dataset(out, repo_id="orca/real_ros2") == []
+
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    ds = LeRobotDataset("orca/real_ros2", root=out)
+    action = np.stack([ds[k]["action"].numpy() for k in range(len(ds))])
+    motor = np.stack([ds[k]["observation.motor_pos"].numpy() for k in range(len(ds))])
+    joint = np.stack([ds[k]["observation.joint_pos"].numpy() for k in range(len(ds))])
+    start = max(commands[0][0], states[0][0])
+    ticks = start + np.arange(len(ds)) * 50_000_000
+
+    def held(rows):
+        t = np.array([r[0] for r in rows])
+        return np.stack([r[1] for r in rows])[np.searchsorted(t, ticks, side="right") - 1]
+
+    assert len(ds) >= 37  # ~2 s at 20 Hz
+    np.testing.assert_allclose(action, held(commands), atol=1e-6)
+    np.testing.assert_allclose(motor, held(states), atol=1e-6)
+    np.testing.assert_array_equal(joint, motor)  # one state topic: the bridge's motor-derived angles
+    assert np.ptp(action[:, i]) > 0.3  # the sweep made it through, in the right column

@@ -41,6 +41,7 @@ from orca_lerobot.messages import capped
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
 POSE_STAMPED = "geometry_msgs/msg/PoseStamped"
+FLOAT64_MULTIARRAY = "std_msgs/msg/Float64MultiArray"  # commands as a bare array (ORCA ROS 2 bridges)
 TICK_NS = 1_000_000_000 // schema.FPS
 ROLES = ("joint_sensors", "motors", "commands")
 _U32 = struct.Struct("<I")
@@ -68,6 +69,15 @@ POSE_STAMPED_MSGDEF = _SEP.join(
 )
 
 
+FLOAT64_MULTIARRAY_MSGDEF = _SEP.join(
+    [
+        "std_msgs/MultiArrayLayout layout\nfloat64[] data\n",
+        "MSG: std_msgs/MultiArrayLayout\nMultiArrayDimension[] dim\nuint32 data_offset\n",
+        "MSG: std_msgs/MultiArrayDimension\nstring label\nuint32 size\nuint32 stride\n",
+    ]
+)
+
+
 class McapIngestError(ValueError):
     """A bag this ingest refuses; the message names the file and the topic, field or time."""
 
@@ -79,6 +89,9 @@ class McapTopics:
     motors: str = "/orca_hand/motor_states"
     commands: str = "/orca_hand/joint_commands"  # the joint position targets sent: the dataset's action
     cube_pose: str | None = None  # geometry_msgs/msg/PoseStamped; privileged keys only when set and present
+    # "joint_state": commands are a JointState; "float64_multiarray": a bare std_msgs/Float64MultiArray of
+    # radians in McapIngestConfig.command_joint_order (what ORCA ROS 2 bridges subscribe to).
+    command_type: str = "joint_state"
 
 
 @dataclass
@@ -95,6 +108,8 @@ class McapIngestConfig:
     target: list[float] = field(default_factory=lambda: [-0.01, 0.015, 0.052308])  # p* (m), sim's for 55 mm
     episode_seconds: float | None = None  # split a bag into episodes of at most this long; None: one per bag
     bounds: ValueBounds = field(default_factory=ValueBounds)  # finite but impossible values (data/bounds.py)
+    # The joints of a float64_multiarray command, in array order (project names, all 17).
+    command_joint_order: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -307,6 +322,29 @@ class _TopicDecoder:
         return Series(self.topic, t, values, self.labels)
 
 
+def _array_series(
+    path: Path, topic: str, raw: tuple[list[int], list[bytes]], decode: Callable, cfg: McapIngestConfig, clock: _Clock
+) -> Series:
+    """Float64MultiArray commands (radians in ``command_joint_order``) to joint-table columns.  The
+    array has no header: its time is the log time whatever ``time_source`` says."""
+    order = [cfg.command_joint_order.index(n) for n in hand.JOINT_NAMES]
+    times, datas = raw
+    values = np.empty((len(datas), hand.NUM_JOINTS))
+    for i, (t, data) in enumerate(zip(times, datas, strict=True)):
+        try:
+            array = np.asarray(decode(data).data, dtype=np.float64)
+        except Exception as exc:  # the decoder raises struct, index and runtime errors on bad bytes
+            raise McapIngestError(f"{path}: topic {topic} at {clock.at(t)}: message cannot be decoded ({exc})") from exc
+        if array.shape != (hand.NUM_JOINTS,):
+            raise McapIngestError(
+                f"{path}: topic {topic} at {clock.at(t)}: field data has {array.size} values, "
+                f"expected {hand.NUM_JOINTS} (command_joint_order)"
+            )
+        values[i] = array[order]
+    labels = [f"field data[{cfg.command_joint_order.index(n)}], joint {n}" for n in hand.JOINT_NAMES]
+    return Series(topic, np.array(times, dtype=np.int64), values, labels)
+
+
 def _check_series(s: Series, path: Path, max_gap_ns: int, clock: _Clock) -> None:
     """Refuse time going backwards, repeated timestamps, gaps and non-finite values."""
     d = np.diff(s.t)
@@ -349,11 +387,27 @@ def check_config(cfg: McapIngestConfig) -> None:
     wrong = sorted({v for v in cfg.joint_name_map.values() if v not in hand.JOINT_NAMES})
     if wrong:
         raise McapIngestError(f"config: joint_name_map maps to unknown project joints {capped(wrong)}")
+    if cfg.topics.command_type not in ("joint_state", "float64_multiarray"):
+        raise McapIngestError(
+            "config: topics.command_type must be 'joint_state' or 'float64_multiarray', "
+            f"not {cfg.topics.command_type!r}"
+        )
+    if cfg.topics.command_type == "float64_multiarray" and sorted(cfg.command_joint_order) != sorted(hand.JOINT_NAMES):
+        raise McapIngestError(
+            f"config: command_joint_order must name each of the {hand.NUM_JOINTS} joints once "
+            f"(got {capped(cfg.command_joint_order)}; joints: {', '.join(hand.JOINT_NAMES)})"
+        )
+
+
+def _shared_state(cfg: McapIngestConfig) -> bool:
+    """One JointState topic for both the joint sensors and the motors (a bridge publishing one state)."""
+    return cfg.topics.joint_sensors == cfg.topics.motors
 
 
 def _topic_roles(cfg: McapIngestConfig) -> dict[str, str]:
-    roles = {getattr(cfg.topics, r): r for r in ROLES}
-    if len(roles) != len(ROLES):
+    names = [r for r in ROLES if not (r == "joint_sensors" and _shared_state(cfg))]
+    roles = {getattr(cfg.topics, r): r for r in names}
+    if len(roles) != len(names):
         raise McapIngestError(f"config: topics must differ: {', '.join(getattr(cfg.topics, r) for r in ROLES)}")
     if cfg.topics.cube_pose:
         roles[cfg.topics.cube_pose] = "cube_pose"
@@ -418,12 +472,19 @@ def read_bag(path: str | Path, cfg: McapIngestConfig) -> tuple[dict[str, Series]
     series: dict[str, Series] = {}
     for topic, role in present.items():
         channel, schema_ = channels[topic]
+        if role == "commands" and cfg.topics.command_type == "float64_multiarray":
+            decode = _decoder(path, topic, channel, schema_, FLOAT64_MULTIARRAY)
+            series[role] = _array_series(path, topic, raw[topic], decode, cfg, clock)
+            continue
         kind = "pose" if role == "cube_pose" else "joint"
         decode = _decoder(path, topic, channel, schema_, POSE_STAMPED if kind == "pose" else JOINT_STATE)
         required = sensed if role == "joint_sensors" else all_joints
         times, datas = raw[topic]
         dec = _TopicDecoder(path, topic, kind, required, cfg, decode)
         series[role] = dec.series(np.array(times, dtype=np.int64), datas, clock)
+    if _shared_state(cfg):
+        m = series["motors"]
+        series["joint_sensors"] = Series(m.topic, m.t, m.values[:, sensed], [m.columns[i] for i in sensed])
     if cfg.time_source == "header":
         clock = _Clock(min(int(s.t.min()) for s in series.values()))
     for s in series.values():

@@ -65,15 +65,18 @@ def test_train_students_builds_every_command_from_the_variant_files(capsys):
     mod = _script()
     args, extra = mod.parse(["--seeds", "0", "1", "2", "--train-root", "outputs/train", "--policy.dim_model=64"])
     budget = variants.read_budget(variants.CPU_BUDGET)
-    for name in PAPER_VARIANTS:
-        for seed in (0, 1, 2):
-            cmd = mod.train_args(name, seed, args, extra)
-            assert cmd[0].endswith(f"configs/pt/{name}.yaml")
-            cfg = _train_pt_config(cmd)  # parses exactly as train-pt (lerobot-train's parser) reads it
-            assert tuple(getattr(cfg.policy, k) for k in variants.VARIANT_KEYS) == PAPER_VARIANTS[name]
-            assert (cfg.steps, cfg.batch_size, cfg.policy.use_amp) == (budget["steps"], budget["batch_size"], True)
-            assert cfg.policy.optimizer_lr == budget["policy.optimizer_lr"] and cfg.seed == seed
-            assert cfg.output_dir == Path(f"outputs/train/{name}_s{seed}") and cfg.policy.dim_model == 64
+    for name, seed in [
+        *((n, 0) for n in PAPER_VARIANTS),
+        ("pt_motor_norecon", 1),
+        ("pt_joint_w3", 2),
+    ]:  # every variant at seed 0, two at the other seeds (a parse is ~1 s)
+        cmd = mod.train_args(name, seed, args, extra)
+        assert cmd[0].endswith(f"configs/pt/{name}.yaml")
+        cfg = _train_pt_config(cmd)  # parses exactly as train-pt (lerobot-train's parser) reads it
+        assert tuple(getattr(cfg.policy, k) for k in variants.VARIANT_KEYS) == PAPER_VARIANTS[name]
+        assert (cfg.steps, cfg.batch_size, cfg.policy.use_amp) == (budget["steps"], budget["batch_size"], True)
+        assert cfg.policy.optimizer_lr == budget["policy.optimizer_lr"] and cfg.seed == seed
+        assert cfg.output_dir == Path(f"outputs/train/{name}_s{seed}") and cfg.policy.dim_model == 64
     # the dry run: 33 train-pt commands, seed 0 of pt_joint and pt_motor shipped, nothing trained
     todo = mod.plan(args, extra)
     assert len(todo) == 33

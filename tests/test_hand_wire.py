@@ -456,6 +456,22 @@ def test_orca_cores_hard_stop_calibration_finds_the_emulated_stops(hand, make_ro
     robot.disconnect()
 
 
+def test_calibration_with_joint_encoders_anchors_the_joint_on_its_emulated_magnet(hand, make_robot, encoder_config):
+    import yaml
+
+    robot = make_robot(hand, use_joint_encoders=True, config_path=encoder_config, calibrate_joints=[MCP])
+    truth = yaml.safe_load(robot.calibration_path.read_text())["joint_encoder_calibration"][MCP]["enc_at_anchor_count"]
+    robot.connect(calibrate=False)
+    robot.calibrate()  # orca-core samples the encoder at each hard stop (200 frames, cosine mean)
+    found = yaml.safe_load(robot.calibration_path.read_text())
+    # the emulated encoder carries the sim's per-joint bias (0.01 rad ~ 26 counts) and noise
+    assert abs(found["joint_encoder_calibration"][MCP]["enc_at_anchor_count"] - truth) < 60
+    lo, hi = found["joint_roms_measured"][MCP]
+    assert hi == 95.0 and lo == pytest.approx(-20.0, abs=2.5)  # the span the encoder saw between the stops
+    robot.disconnect()
+    assert released(hand)
+
+
 # ---------------------------------------------------------------------- LeRobot's own CLIs on the emulated hand
 
 

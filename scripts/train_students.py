@@ -34,6 +34,7 @@ from pathlib import Path
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
+from orca_lerobot.protocol import PROTOCOL  # noqa: E402
 from orca_lerobot.student.variants import (  # noqa: E402
     CONFIG_DIR,
     CPU_BUDGET,
@@ -73,9 +74,9 @@ def parse(argv: list[str] | None) -> tuple[argparse.Namespace, list[str]]:
     p.add_argument(
         "--ship", nargs="*", choices=PT_NAMES, default=list(SHIPPED), metavar="NAME", help="seed 0 of these ships"
     )
-    p.add_argument("--trials", type=int, default=3, help="evaluation trials per cube (ship-policy)")
-    p.add_argument("--seconds", type=float, default=60.0, help="seconds per evaluation trial (ship-policy)")
-    p.add_argument("--eval-seed", type=int, default=0, help="evaluation seed (ship-policy)")
+    p.add_argument("--trials", type=int, default=PROTOCOL.trials, help="evaluation trials per cube (ship-policy)")
+    p.add_argument("--seconds", type=float, default=PROTOCOL.seconds, help="seconds per trial (ship-policy)")
+    p.add_argument("--eval-seed", type=int, default=PROTOCOL.seed, help="evaluation seed (ship-policy)")
     p.add_argument("--overwrite", action="store_true", help="retrain and reship what exists")
     p.add_argument("--dry-run", action="store_true", help="print the plan and the train-pt commands, train nothing")
     args, extra = p.parse_known_args(argv)

@@ -98,8 +98,8 @@ def test_two_rounds_then_kills_in_round_1_resume_at_round_1(pair_teacher, tmp_pa
 
     cfg = tiny_config(tmp_path / "distill", pair_teacher)
 
-    # 1. killed while collecting round 1: its .partial stays as a SIGKILL leaves it (the writer's own
-    #    cleanup never runs; the kernel drops the lock)
+    # 1. killed while collecting round 1, after its first episode: its .partial stays, journaled (collect
+    #    keeps complete episodes after a failure as after a SIGKILL), unheld
     real_add = OrcaDatasetWriter.add_episode
 
     def add_then_die(self, frames, task, info=None):
@@ -108,7 +108,6 @@ def test_two_rounds_then_kills_in_round_1_resume_at_round_1(pair_teacher, tmp_pa
         real_add(self, frames, task, info)
 
     monkeypatch.setattr(OrcaDatasetWriter, "add_episode", add_then_die)
-    monkeypatch.setattr(OrcaDatasetWriter, "abort", lambda self: self.lock.release())
     with pytest.raises(KeyboardInterrupt):
         D.distill(cfg)
     monkeypatch.undo()

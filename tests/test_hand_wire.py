@@ -42,23 +42,38 @@ def test_stuffing_round_trips_and_the_parser_resyncs_past_garbage_and_bad_crcs()
     assert parser.crc_errors == 1
 
 
-@pytest.fixture
-def local_hand():
-    """The emulator in threads of this process, for tests that look inside its control tables."""
-    with emulated_hand(cube_size_mm=None, encoders=False, process=False) as emu:
+@pytest.fixture(scope="module")
+def bus_hand():
+    """A hand without cube or encoders, for the protocol tests (each leaves it as it found it)."""
+    with emulated_hand(cube_size_mm=None, encoders=False) as emu:
         yield emu
 
 
-@pytest.fixture
-def port(local_hand):
+def test_the_emulator_also_runs_in_threads_of_this_process():
     d = sdk()
-    handler = d.PortHandler(local_hand.motor_port)
+    with emulated_hand(cube_size_mm=None, encoders=False, process=False) as emu:
+        handler = d.PortHandler(emu.motor_port)
+        assert handler.openPort() and handler.setBaudRate(3_000_000)
+        try:
+            for _ in range(3):  # a busy machine may starve one reply; a hand that never answers fails
+                model, comm, _ = d.PacketHandler(2.0).ping(handler, 9)
+                if comm == d.COMM_SUCCESS:
+                    break
+            assert model == dx.MODEL_XC330_T288 and emu.motor(9).peek(0) == model
+        finally:
+            handler.closePort()
+
+
+@pytest.fixture
+def port(bus_hand):
+    d = sdk()
+    handler = d.PortHandler(bus_hand.motor_port)
     assert handler.openPort() and handler.setBaudRate(3_000_000)
     yield handler, d.PacketHandler(2.0)
     handler.closePort()
 
 
-def test_ping_read_write_and_stuffed_values_through_dynamixel_sdk(local_hand, port):
+def test_ping_read_write_and_stuffed_values_through_dynamixel_sdk(bus_hand, port):
     d = sdk()
     handler, packets = port
     assert packets.ping(handler, 5) == (dx.MODEL_XC330_T288, d.COMM_SUCCESS, 0)
@@ -68,10 +83,10 @@ def test_ping_read_write_and_stuffed_values_through_dynamixel_sdk(local_hand, po
     # SDK removes it); the SDK sends its own instruction unstuffed (its txPacket drops addStuffing).
     assert packets.write4ByteTxRx(handler, 4, 20, 0xFFFDFFFF) == (d.COMM_SUCCESS, 0)
     assert packets.read4ByteTxRx(handler, 4, 20) == (0xFFFDFFFF, d.COMM_SUCCESS, 0)
-    assert local_hand.motor(4).peek(20) == -131073
+    assert bus_hand.register(4, 20) == -131073
 
 
-def test_control_table_refuses_what_a_dynamixel_refuses(local_hand, port):
+def test_control_table_refuses_what_a_dynamixel_refuses(bus_hand, port):
     d = sdk()
     handler, packets = port
     assert packets.write1ByteTxRx(handler, 2, 64, 1) == (d.COMM_SUCCESS, 0)  # torque on
@@ -79,12 +94,13 @@ def test_control_table_refuses_what_a_dynamixel_refuses(local_hand, port):
     assert packets.write1ByteTxRx(handler, 2, 132, 0)[1] == dx.ERR_ACCESS  # Present Position is read-only
     assert packets.write1ByteTxRx(handler, 2, 64, 7)[1] == dx.ERR_DATA_RANGE
     assert packets.write2ByteTxRx(handler, 17, 102, 100)[1] == dx.ERR_ACCESS  # the XC430 has no Goal Current
-    assert local_hand.motor(2).mem[11] == 3 and local_hand.torque_enabled()[2]
+    assert bus_hand.register(2, 11) == 3 and bus_hand.torque_enabled()[2]
+    assert packets.write1ByteTxRx(handler, 2, 64, 0) == (d.COMM_SUCCESS, 0)
 
 
-def test_a_motor_at_another_baud_rate_stays_silent(local_hand):
+def test_a_motor_at_another_baud_rate_stays_silent(bus_hand):
     d = sdk()
-    handler = d.PortHandler(local_hand.motor_port)
+    handler = d.PortHandler(bus_hand.motor_port)
     assert handler.openPort() and handler.setBaudRate(1_000_000)
     try:
         assert d.PacketHandler(2.0).ping(handler, 1)[1] == d.COMM_RX_TIMEOUT
@@ -92,16 +108,16 @@ def test_a_motor_at_another_baud_rate_stays_silent(local_hand):
         handler.closePort()
 
 
-def test_overload_latches_the_alert_bit_drops_torque_and_a_reboot_clears_it(local_hand, port):
+def test_overload_latches_the_alert_bit_drops_torque_and_a_reboot_clears_it(bus_hand, port):
     d = sdk()
     handler, packets = port
     packets.write1ByteTxRx(handler, 15, 64, 1)
-    local_hand.overload(15)
+    bus_hand.overload(15)
     model, comm, error = packets.ping(handler, 15)
     assert comm == d.COMM_SUCCESS and error & dx.ALERT
     assert packets.read1ByteTxRx(handler, 15, 70)[0] == dx.HW_OVERLOAD
     assert packets.write1ByteTxRx(handler, 15, 64, 1) == (d.COMM_SUCCESS, dx.ALERT)  # acked, not energized
-    assert not local_hand.torque_enabled()[15]
+    assert not bus_hand.torque_enabled()[15]
     assert packets.reboot(handler, 15) == (d.COMM_SUCCESS, dx.ALERT)
     assert packets.ping(handler, 15)[1] == d.COMM_RX_TIMEOUT  # off the bus while it boots
     time.sleep(0.4)

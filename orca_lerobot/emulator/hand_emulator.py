@@ -42,7 +42,7 @@ from orca_lerobot import hand as H
 from .dynamixel import BAUD_RATES, HW_OVERLOAD, DynamixelBus, Motor, PacketParser
 from .encoder_stream import FRAME_HZ, encoder_frame
 from .faults import FAULTS, StatusFault, WireFaults
-from .physics import POS_SCALE, SUBSTEPS, HandPhysics, model_number
+from .physics import SUBSTEPS, HandPhysics, model_number
 
 logger = logging.getLogger(__name__)
 
@@ -207,6 +207,11 @@ class HandEmulator:
     def joint_positions(self) -> np.ndarray:
         """The true joint angles (rad, joint-table order)."""
         return self.physics.q_now.copy()
+
+    def register(self, motor_id: int, address: int) -> int:
+        """One control-table register's value, as the motor holds it."""
+        with self.bus.lock:
+            return self.motor(motor_id).peek(address)
 
     def torque_enabled(self) -> dict[int, bool]:
         with self.bus.lock:
@@ -413,7 +418,16 @@ class HandEmulator:
                         return
 
 
-REMOTE = (*FAULTS, "arm", "joint_positions", "torque_enabled", "stats", "record_instructions", "truth_calibration")
+REMOTE = (
+    *FAULTS,
+    "arm",
+    "joint_positions",
+    "register",
+    "torque_enabled",
+    "stats",
+    "record_instructions",
+    "truth_calibration",
+)
 
 
 class EmulatorProcess:
@@ -511,8 +525,3 @@ def emulated_hand(
         yield emu
     finally:
         emu.stop()
-
-
-def shaft_counts(theta: np.ndarray) -> np.ndarray:
-    """Present Position units of shaft angles (rad)."""
-    return np.round(np.asarray(theta) / POS_SCALE).astype(np.int64)

@@ -77,7 +77,7 @@ def episode_info(env, i: int, cfg: CollectConfig, episode_seed: int) -> dict:
     sim = env.sim
     return {
         "source": "simulation",
-        "cube_size_mm": sim.cfg.cube_size_mm,
+        "cube_size_mm": round(float(sim.cube_size_mm[i]), 2) if sim.has_cube else None,  # drawn per env
         "command_speed": float(sim.speed[i]),
         "randomization": sim.randomizer.describe(i),
         "joint_sensor": dataclasses.asdict(sim.cfg.joint_sensor),

@@ -41,14 +41,14 @@ def bench_rollout(policy: Path, envs: int, nthread: int, frames: int, seed: int)
 
     actor = load_policy(policy)
     env = OrcaVecEnv(sim_config(envs, nthread, seed), actor=actor.actor)
-    groups, raw = env.get_observations(), env._obs
+    groups, raw = env.get_observations(), env.raw
     steps, t0 = 0, time.perf_counter()
     while steps < frames:
         act = actor.act(groups, raw)
         frame = {schema.SIM_KEYS[k]: raw[k] for k in schema.SIM_KEYS}
         frame["action"] = hand.action_to_joint(act)
         groups, _, _, _ = env.step(torch.as_tensor(act))
-        raw = env._obs
+        raw = env.raw
         steps += envs
     seconds = time.perf_counter() - t0
     return {"frames": steps, "seconds": round(seconds, 2), "frames_per_s": round(steps / seconds, 1)}

@@ -33,7 +33,7 @@ def measure(policy_dir: str, trials: int, seconds: float, seed: int, cube: float
     pairs = checked_pairs(model)
     groups, depths, worst_pair = env.get_observations(), [], {}
     for _ in tqdm(range(env.sim.max_steps), desc="gait", unit="step"):
-        groups, *_ = env.step(torch.as_tensor(policy.act(groups, env._obs)))
+        groups, *_ = env.step(torch.as_tensor(policy.act(groups, env.raw)))
         for i in range(trials):
             depth, k = deepest_overlap(env.sim.batch.get_model(i), env.sim.batch.get_data(i), pairs)
             depths.append(depth)

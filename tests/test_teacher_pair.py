@@ -29,9 +29,8 @@ def test_each_env_gets_the_specialist_of_its_commands_sign(pair):
     assert isinstance(policy, DirectionPairPolicy) and policy.actor == "teacher"
     env = OrcaVecEnv(SimConfig(num_envs=4, nthread=1))
     env.sim.speed[:] = [1.0, -1.0, -0.5, 1.5]
-    raw = env.sim.observations()  # the goal now carries these commands
-    env._obs = raw
-    groups = env.get_observations()
+    env.refresh()  # the goal now carries these commands
+    groups, raw = env.get_observations(), env.raw
     a = policy.act(groups, raw)
     a_pos, a_neg = RslRlPolicy.from_dir(pos).act(groups), RslRlPolicy.from_dir(neg).act(groups)
     np.testing.assert_allclose(a[[0, 3]], a_pos[[0, 3]])

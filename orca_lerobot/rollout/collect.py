@@ -149,7 +149,7 @@ def _write(cfg: CollectConfig, command, env, actor, labeler, buffers: _Episodes,
     actor.reset()
     if labeler is not actor:
         labeler.reset()
-    groups, raw = env.get_observations(), env._obs
+    groups, raw = env.get_observations(), env.raw
     try:
         while written < cfg.episodes and stop.received is None:
             label = labeler.act(groups, raw)
@@ -161,7 +161,7 @@ def _write(cfg: CollectConfig, command, env, actor, labeler, buffers: _Episodes,
             frame["action"] = hand.action_to_joint(label)
             buffers.add(frame)
             groups, _, dones, _ = env.step(torch.as_tensor(act))
-            raw = env._obs
+            raw = env.raw
             steps += n
             for i in np.flatnonzero(dones.numpy()):
                 frames, info = buffers.take(i)

@@ -83,7 +83,7 @@ def run_trials(policy: BatchPolicy, cfg: SimConfig, progress: bool = False, name
     steps = env.sim.max_steps
     groups = env.get_observations()
     for step in tqdm(range(steps), desc="evaluate", unit="step", disable=not progress, leave=False):
-        action = check_actions(policy.act(groups, env._obs), step, name)
+        action = check_actions(policy.act(groups, env.raw), step, name)
         groups, _, _, _ = env.step(torch.as_tensor(action))
     per_trial = env.sim.metrics.summary()
     out = {"per_trial": {k: v.round(4).tolist() for k, v in per_trial.items()}}

@@ -114,6 +114,16 @@ class OrcaVecEnv(VecEnv):
     def get_observations(self) -> TensorDict:
         return self._tensordict()
 
+    @property
+    def raw(self) -> dict[str, np.ndarray]:
+        """The task's observation groups of the last step, in physical units (every group, privileged
+        ones included): what the non-rsl_rl policies and the collector read."""
+        return self._obs
+
+    def refresh(self) -> None:
+        """Observe again without stepping (after the task's state was changed from outside)."""
+        self._obs = self.sim.observations()
+
     def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
         a = actions.detach().cpu().numpy()
         if self.action_map is not None:

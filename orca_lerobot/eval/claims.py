@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from orca_lerobot.eval.cell import evaluate_cell
-from orca_lerobot.eval.stats import bootstrap_ci, compare, verdict
+from orca_lerobot.eval.stats import bonferroni, bootstrap_ci, compare, verdict
 from orca_lerobot.protocol import PROTOCOL, EvalProtocol
 
 # Where a claim is tested: the nominal cell, the grid's hard conditions and the proxy.
@@ -97,7 +97,7 @@ def claims_table(policies: dict[str, Path], base: EvalProtocol = PROTOCOL, run: 
                 "b": bootstrap_ci(b).to_json(),
                 "effect_r": None if not np.isfinite(cmp.effect) else round(sign * cmp.effect, 3),
                 "p": None if not np.isfinite(cmp.p) else float(cmp.p),
-                "p_bonferroni": None if not np.isfinite(cmp.p) else float(min(1.0, cmp.p * len(todo))),
+                "p_bonferroni": None if not np.isfinite(cmp.p) else bonferroni(cmp.p, len(todo)),
                 "verdict": verdict(cmp, sign, m=len(todo)),
             }
         )

@@ -23,6 +23,7 @@ from tensordict import TensorDict
 
 from orca_lerobot import hand
 from orca_lerobot.eval import paper
+from orca_lerobot.eval.stats import bonferroni
 from orca_lerobot.protocol import PROTOCOL
 from orca_lerobot.rollout.trials import BatchPolicy, run_trials, trial_sim_config
 
@@ -54,11 +55,6 @@ def cohens_d_paired(a: np.ndarray, b: np.ndarray) -> float:
     d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
     sd = d.std(ddof=1) if len(d) > 1 else 0.0
     return float(d.mean() / sd) if sd > 0 else float("nan")
-
-
-def bonferroni(p: float, comparisons: int) -> float:
-    """Family-wise correction: p times the number of comparisons, at most 1."""
-    return float(min(1.0, p * comparisons)) if np.isfinite(p) else float("nan")
 
 
 def stars(p: float) -> str:

@@ -364,7 +364,9 @@ def test_the_motor_port_vanishing_mid_episode_stops_the_robot_naming_the_port(fr
     tick(robot)
     fresh_hand.vanish("motor")
     t0 = time.monotonic()
-    with pytest.raises(OrcaHandConnectionError, match=rf"{fresh_hand.motor_port}: the motor port failed"):
+    # the read names it "the motor port failed"; a command that meets the dead port first, its EIO
+    port_error = rf"{fresh_hand.motor_port}: (the motor port failed|command failed: .*Input/output error)"
+    with pytest.raises(OrcaHandConnectionError, match=port_error):
         tick(robot, 3)
     assert time.monotonic() - t0 < 3.0 and not robot.is_connected  # no futile park on a port that is gone
 

@@ -9,6 +9,10 @@ instruction 0x55 and an error byte whose bit 7 (Alert) is set while a hardware e
 A fast-sync-read reply is one packet from the broadcast id with a running CRC after each motor's
 block and no byte stuffing (what the firmware sends and what ``dynamixel_sdk`` parses).
 
+Not emulated (orca-core 0.12 sends none of them): bulk read/write, reg write/action, factory reset
+and clear answer Instruction Error; broadcast ping and Status Return Level other than 2 are not
+honoured; an overload is latched only when a fault injects it, never from the load itself.
+
 No physics here: a :class:`Motor` holds its control table; the hand emulator reads goals from it
 and writes present values into it.
 """

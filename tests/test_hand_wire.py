@@ -154,25 +154,33 @@ def fresh_hand():
         yield emu
 
 
-@pytest.fixture
-def encoder_config(tmp_path):
-    """orca-core's bundled v1 model plus the joint-encoder declaration it lacks."""
+PINNED = "\nmotor_type: dynamixel\nbaudrate: 3000000\n"  # the chain's rate: orca-core sweeps the rest only if silent
+
+
+def v1_config(dst, extra: str = ""):
+    """orca-core's bundled v1 model with the driver pinned, as the config's own comment suggests: a
+    connect pings at 3 Mbps first and still sweeps every rate if that stays silent."""
     import shutil
     from pathlib import Path
 
     import orca_core
+
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copy(Path(orca_core.__file__).parent / "models" / "v1" / "orcahand-right" / "config.yaml", dst)
+    with dst.open("a") as f:
+        f.write(PINNED + extra)
+    return dst
+
+
+@pytest.fixture
+def encoder_config(tmp_path):
+    """The v1 model plus the joint-encoder declaration it lacks."""
     from orca_core.hardware.sensing.constants import JOINT_TO_ENCODER_SLOT
 
     from orca_lerobot import hand as H
 
-    src = Path(orca_core.__file__).parent / "models" / "v1" / "orcahand-right" / "config.yaml"
-    dst = tmp_path / "encoders" / "config.yaml"
-    dst.parent.mkdir()
-    shutil.copy(src, dst)
     sensed = [n for n, s in zip(H.JOINT_NAMES, H.SENSED_MASK, strict=True) if s and n in JOINT_TO_ENCODER_SLOT]
-    with dst.open("a") as f:
-        f.write(f"\njoint_encoder_joints: [{', '.join(sensed)}]\n")
-    return dst
+    return v1_config(tmp_path / "encoders" / "config.yaml", f"joint_encoder_joints: [{', '.join(sensed)}]\n")
 
 
 @pytest.fixture
@@ -188,6 +196,7 @@ def make_robot(tmp_path):
             encoder_port=emu.encoder_port,
             calibration_dir=tmp_path,
             calibration_path=emu.truth_calibration(tmp_path / f"cal{len(robots)}.yaml"),
+            config_path=v1_config(tmp_path / "pinned" / "config.yaml"),
             park_s=0.05,
             watchdog_s=None,
         )
@@ -510,6 +519,7 @@ def test_lerobot_calibrate_runs_orca_cores_calibration_on_the_emulated_hand(lero
             "--robot.id=emulated",
             f"--robot.calibration_path={cal}",
             f"--robot.calibration_dir={tmp_path}",
+            f"--robot.config_path={v1_config(tmp_path / 'pinned' / 'config.yaml')}",
             "--robot.calibrate_joints=[index_pip]",
             timeout=120,
         )
@@ -539,6 +549,7 @@ def test_lerobot_record_on_the_emulated_hand_keeps_its_saved_episode_when_the_po
             "--robot.id=emulated",
             f"--robot.calibration_path={cal}",
             f"--robot.calibration_dir={tmp_path}",
+            f"--robot.config_path={v1_config(tmp_path / 'pinned' / 'config.yaml')}",
             "--robot.park_s=0.05",
             "--teleop.type=orca_sweep",
             f"--teleop.calibration_dir={tmp_path}",

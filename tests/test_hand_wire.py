@@ -135,6 +135,33 @@ def test_encoder_frames_parse_in_orca_cores_codec_with_the_flags_we_set():
     assert list(np.flatnonzero(reading.angle_error)) == [2]
 
 
+def test_orca_lerobot_emulate_hand_prints_its_ports_serves_them_and_stops_on_sigterm(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    cli = Path(sys.executable).parent / "orca-lerobot"
+    cmd = [str(cli), "emulate-hand", "--cube", "0", "--calibration", str(tmp_path / "cal.yaml")]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        lines = [proc.stdout.readline() for _ in range(3)]
+        ports = {line.split(": ")[0]: line.split(": ")[1].strip() for line in lines}
+        assert set(ports) == {"calibration", "motor bus", "joint encoders"}
+        assert "motor_limits" in (tmp_path / "cal.yaml").read_text()
+        d = sdk()
+        handler = d.PortHandler(ports["motor bus"])
+        assert handler.openPort() and handler.setBaudRate(3_000_000)
+        try:
+            answers = [d.PacketHandler(2.0).ping(handler, 17) for _ in range(3)]
+        finally:
+            handler.closePort()
+        assert (dx.MODEL_XC430_T240BB, d.COMM_SUCCESS, 0) in answers
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=10) == 0, proc.stderr.read()[-2000:]
+
+
 # ---------------------------------------------------------------------- orca-core and the robot on the emulated hand
 
 MCP = "index_mcp"

@@ -73,11 +73,17 @@ class _Episodes:
         return {k: v[: self.length[i], i] for k, v in self.buf.items()}, self.info[i]
 
 
+def _mm(size: float) -> float | int:
+    """A cube edge as the card prints it: 55, not 55.0; a drawn size to 0.01 mm."""
+    size = round(float(size), 2)
+    return int(size) if size.is_integer() else size
+
+
 def episode_info(env, i: int, cfg: CollectConfig, episode_seed: int) -> dict:
     sim = env.sim
     return {
         "source": "simulation",
-        "cube_size_mm": round(float(sim.cube_size_mm[i]), 2) if sim.has_cube else None,  # drawn per env
+        "cube_size_mm": _mm(sim.cube_size_mm[i]) if sim.has_cube else None,  # drawn per env
         "command_speed": float(sim.speed[i]),
         "randomization": sim.randomizer.describe(i),
         "joint_sensor": dataclasses.asdict(sim.cfg.joint_sensor),

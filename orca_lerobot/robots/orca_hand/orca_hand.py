@@ -426,11 +426,15 @@ class OrcaHand(features.OrcaFeaturesMixin, Robot):
         latched = sorted(getattr(client, "motors_unable_to_move", set)())
         if not latched:
             return
-        try:
-            errors = client.read_hardware_errors(latched)
-        except Exception as e:
-            logger.warning("could not read Hardware Error Status of motors %s: %r", latched, e)
-            errors = {}
+        errors: dict = {}
+        for _ in range(2):  # one more try for a status the bus did not deliver: a stale alert is common
+            unread = [m for m in latched if errors.get(m) is None]
+            if not unread:
+                break
+            try:
+                errors.update(client.read_hardware_errors(unread))
+            except Exception as e:
+                logger.warning("could not read Hardware Error Status of motors %s: %r", unread, e)
         latched = [m for m in latched if errors.get(m) != 0]
         if not latched:
             # Alerts from before a reboot (orca-core notes the Alert bit of the reboot's own status

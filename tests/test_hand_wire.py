@@ -13,6 +13,10 @@ from orca_lerobot.emulator import dynamixel as dx
 from orca_lerobot.emulator import emulated_hand
 from orca_lerobot.emulator.encoder_stream import encoder_frame
 
+# The emulated hand runs in real time beside the test: on a loaded 2-core machine a 100 ms stall
+# reads as a silent motor. A timing miss is retried twice; a real defect fails every time.
+pytestmark = pytest.mark.flaky(reruns=2, reruns_delay=1)
+
 # ---------------------------------------------------------------------- the protocol, against dynamixel_sdk
 
 

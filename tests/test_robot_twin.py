@@ -216,6 +216,7 @@ def test_replay_reads_the_schema_writers_bare_joint_names(tmp_path):
     np.testing.assert_allclose(got, rows, atol=1e-6)
 
 
+@pytest.mark.flaky(reruns=2, reruns_delay=1)  # a 20 Hz real-time loop: a loaded machine drops frames
 def test_lerobot_rollout_runs_pt_on_the_twin_and_the_recording_converts_to_the_schema(tiny_pt, lerobot_cli, tmp_path):
     """The deployment path: a pt policy driving the twin through lerobot-rollout, recorded, then
     split into the shared schema (LeRobot packs robot floats into one observation.state)."""

@@ -53,7 +53,7 @@ def ship_pair(
     cells = {}
     for cube, speed, d in TARGET_CELLS + TRACKING_CELLS:
         p = dataclasses.replace(protocol, cube_size_mm=float(cube), speed=speed, direction=d)
-        cells[f"{cube}mm_{d}_{speed:g}"] = evaluate_cell(out, p, progress=True, cache_dir=cache_dir)
+        cells[f"{cube:g}mm_{d}_{speed:g}"] = evaluate_cell(out, p, progress=False, cache_dir=cache_dir)
     (out / "eval.json").write_text(json.dumps(cells, indent=1, allow_nan=False) + "\n")
     (out / "README.md").write_text(card(out, by_sign, cells, protocol))
     return out
@@ -73,9 +73,13 @@ def plot_curves(curves: dict[str, Path], png: Path) -> Path:
         rows = [r for r in csv.DictReader(path.open()) if r.get("eval_rpm")]
         t = [float(r["wall_minutes"]) for r in rows]
         own = "eval_rpm" if sign == "pos" else "eval_rpm_neg"
-        for col, style in ((own, "-"), ("eval_rpm_45", ":"), ("eval_rpm_65", "--")):
+        for col, style, cube in ((own, "-", 55), ("eval_rpm_45", ":", 45), ("eval_rpm_65", "--", 65)):
             ys = [(float(r[col]) if r.get(col) else float("nan")) for r in rows]
-            a.plot(t, ys, style, label=f"{'+z' if sign == 'pos' else '-z'} {col.removeprefix('eval_rpm') or '55'}")
+            a.plot(t, ys, style, label=f"{'+z' if sign == 'pos' else '-z'} {cube} mm")
+        general = [float(r["wall_minutes"]) for r in rows if r.get("eval_rpm_45")]
+        if general and general[0] > t[0]:  # a run that continued an earlier task's run
+            a.axvline(general[0], color="grey", lw=0.8)
+            a.annotate("general task from here", (general[0], 0.5), fontsize=7, color="grey")
         dc = "eval_dc" if sign == "pos" else "eval_dc_neg"
         b.plot(t, [(float(r[dc]) if r.get(dc) else float("nan")) for r in rows], label=f"{sign} 55 mm")
     a.set_xlabel("wall minutes (one CPU core each)")
@@ -117,8 +121,8 @@ def card(out: Path, runs: dict[str, Path], cells: dict, protocol: EvalProtocol) 
     for name, r in cells.items():
         cube, d, speed = name.split("_")
         lines.append(
-            f"| {cube} | {d[0]}{speed} | {_cell(r, 'rpm')} | {_cell(r, 'omega_z', 3)} | {_cell(r, 'ra', 1)} | "
-            f"{_cell(r, 'dfsr', 1)} | {_cell(r, 'dc')} |"
+            f"| {cube} | {d[0]}{float(speed):.1f} | {_cell(r, 'rpm')} | {_cell(r, 'omega_z', 3)} | "
+            f"{_cell(r, 'ra', 1)} | {_cell(r, 'dfsr', 1)} | {_cell(r, 'dc')} |"
         )
     lines += [
         "",

@@ -46,7 +46,9 @@ def tiny(cfg: DemoConfig) -> DemoConfig:
 
 def collect_dataset(cfg: DemoConfig) -> dict:
     from orca_lerobot.rollout.collect import collect_short
+    from orca_lerobot.sim.task import CommandConfig
 
+    # the cell the demo evaluates: commands about +z (0.5-1.5 rad/s), as the paper's protocol
     return collect_short(
         cfg.teacher,
         cfg.out / "dataset",
@@ -57,6 +59,7 @@ def collect_dataset(cfg: DemoConfig) -> dict:
         seed=cfg.seed,
         nthread=0,
         overwrite=True,
+        command=CommandConfig(random_sign=False, direction=1),
     )
 
 

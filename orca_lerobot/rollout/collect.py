@@ -31,6 +31,7 @@ from orca_lerobot.data.destination import check_destination, check_partial_free
 from orca_lerobot.data.interrupt import StopSignals
 from orca_lerobot.data.writer import OrcaDatasetWriter
 from orca_lerobot.sim.batch import SimConfig
+from orca_lerobot.sim.task import CommandConfig, TaskConfig
 
 
 @dataclass
@@ -205,11 +206,11 @@ def collect_short(
     seed: int = 0,
     nthread: int = 1,
     overwrite: bool = False,
+    command: CommandConfig | None = None,
 ) -> dict:
-    """A small dataset of short episodes (tests, quick reports, benchmarks, the demo)."""
-    from orca_lerobot.sim.task import TaskConfig
-
-    task = dataclasses.replace(TaskConfig(), episode_seconds=episode_seconds)
+    """A small dataset of short episodes (tests, quick reports, benchmarks, the demo); ``command``:
+    the episodes' commands (default: the task's, both signs)."""
+    task = dataclasses.replace(TaskConfig(), episode_seconds=episode_seconds, command=command or CommandConfig())
     sim = SimConfig(num_envs=num_envs, nthread=nthread, seed=seed, task=task)
     return collect(
         CollectConfig(

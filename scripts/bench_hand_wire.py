@@ -27,7 +27,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).parent))
-from bench_twin_loop import PolicyDriver  # noqa: E402
+from bench_twin_loop import PolicyDriver, loop_timing  # noqa: E402
 
 
 def encoder_config(tmp: Path) -> Path:
@@ -121,7 +121,6 @@ def bench(seconds: float, fps: int, encoders: bool, policy: Path | None) -> dict
         finally:
             emu.stop()
     periods = np.diff(starts)
-    jitter = np.abs(periods - period) * 1e3
     missed = int(np.sum(np.maximum(np.round(periods / period) - 1, 0)))
     return {
         "robot": "orca_hand over the emulated bus (orca-core 0.12, emulator in its own process)",
@@ -129,18 +128,10 @@ def bench(seconds: float, fps: int, encoders: bool, policy: Path | None) -> dict
         "joint_encoders": encoders,
         "motor_baud": 3_000_000,
         "fps": fps,
-        "ticks": n,
-        "seconds": float(starts[-1] - starts[0] + period),
-        "period_ms_nominal": period * 1e3,
-        "period_ms_mean": float(periods.mean() * 1e3),
-        "jitter_ms_p50": float(np.percentile(jitter, 50)),
-        "jitter_ms_p99": float(np.percentile(jitter, 99)),
-        "jitter_ms_max": float(jitter.max()),
+        **loop_timing(starts, work, period),
         "missed_ticks": missed,
-        "worst_period_tick": int(np.argmax(jitter)) + 1,
+        "worst_period_tick": int(np.argmax(np.abs(periods - period))) + 1,
         "overruns": int(np.sum(work > period)),
-        "work_ms_mean": float(work.mean() * 1e3),
-        "work_ms_p99": float(np.percentile(work * 1e3, 99)),
         "policy_first_call_ms_untimed": warmup_ms,
         "bus": wire_budget(stats0, stats1, n),
         "emulator_reply_latency_ms": stats1["reply_latency_ms"],

@@ -85,13 +85,21 @@ def bench(seconds: float, fps: int, seed: int, policy: Path | None = None) -> di
     finally:
         robot.disconnect()
         teleop.disconnect()
-    periods = np.diff(starts)
-    jitter = np.abs(periods - period) * 1e3
     return {
         "robot": "orca_twin",
         "driver": f"pt policy {policy}" if policy else "orca_sweep teleop",
         "fps": fps,
-        "ticks": n,
+        **loop_timing(starts, work, period),
+        "cube_drops": int(robot.drops),
+    }
+
+
+def loop_timing(starts: np.ndarray, work: np.ndarray, period: float) -> dict:
+    """A paced loop's ticks, period, jitter (|period - T|) and work per tick, in ms."""
+    periods = np.diff(starts)
+    jitter = np.abs(periods - period) * 1e3
+    return {
+        "ticks": len(starts),
         "seconds": float(starts[-1] - starts[0] + period),
         "period_ms_nominal": period * 1e3,
         "period_ms_mean": float(periods.mean() * 1e3),
@@ -100,7 +108,6 @@ def bench(seconds: float, fps: int, seed: int, policy: Path | None = None) -> di
         "jitter_ms_max": float(jitter.max()),
         "work_ms_mean": float(work.mean() * 1e3),
         "work_ms_p99": float(np.percentile(work * 1e3, 99)),
-        "cube_drops": int(robot.drops),
     }
 
 

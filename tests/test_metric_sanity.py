@@ -9,6 +9,7 @@ import pytest
 from orca_lerobot import hand
 from orca_lerobot.rollout.rsl_rl_policy import RslRlPolicy
 from orca_lerobot.rollout.trials import run_trials, trial_sim_config
+from orca_lerobot.sim.task import TEACHER_OBS
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -43,9 +44,29 @@ def _plus_z_specialist() -> Path:
     return teacher / "pos" if (teacher / "pos").is_dir() else teacher
 
 
+class SignBlind:
+    """The +z specialist, always told +z: under a -z command it turns the cube the wrong way."""
+
+    actor = "teacher"
+
+    def __init__(self, policy: RslRlPolicy):
+        self.policy = policy
+        dims = dict(TEACHER_OBS)
+        names = [n for n, _ in TEACHER_OBS]
+        self.omega_z = sum(dims[n] for n in names[: names.index("goal")]) + 2
+
+    def reset(self, ids=None) -> None:
+        """Stateless."""
+
+    def act(self, groups, raw) -> np.ndarray:
+        groups = groups.clone()
+        groups["teacher"][:, self.omega_z] = groups["teacher"][:, self.omega_z].abs()
+        return self.policy.act(groups)
+
+
 @pytest.mark.skipif(not (ROOT / "policies" / "teacher").is_dir(), reason="needs the shipped teacher")
 def test_turning_the_wrong_way_scores_nothing():
-    policy = RslRlPolicy.from_dir(_plus_z_specialist())
+    policy = SignBlind(RslRlPolicy.from_dir(_plus_z_specialist()))
     right = run_trials(policy, trial_sim_config(55, 3, 10.0, 999, 1.5, nthread=1))
     wrong = run_trials(policy, trial_sim_config(55, 3, 10.0, 999, -1.5, nthread=1))
     assert right["rpm"]["mean"] > 3 and right["omega_z"]["mean"] > 0.3

@@ -32,7 +32,8 @@ def test_two_runs_become_one_evaluated_pair(tmp_path):
     assert len(cells) == len(TARGET_CELLS) + len(TRACKING_CELLS)
     assert cells["55mm_-z_1.5"]["cell"]["direction"] == "-z"
     card = (out / "README.md").read_text()
-    assert "| 65mm | -1.5 |" in card and "| 55mm | +0.5 |" in card and (out / "learning_curve.png").stat().st_size > 1000
+    assert "| 65mm | -1.5 |" in card and "| 55mm | +0.5 |" in card
+    assert (out / "learning_curve.png").stat().st_size > 1000
 
 
 def test_two_runs_of_one_sign_are_refused(tmp_path):

@@ -29,6 +29,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
 from orca_lerobot.eval import paper, reconstruction, tables, tracking  # noqa: E402
+from orca_lerobot.protocol import PROTOCOL
 
 BUDGETS = {
     "full": {
@@ -63,7 +64,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--policies", default="policies", help="folder holding policies/<name> (see POLICY_SPECS)")
     p.add_argument("--out", help="report folder (default: reports/ in full mode, reports/quick/ in quick mode)")
     p.add_argument("--seed", type=int, default=0, help="trial i / env i is seeded seed + i")
-    p.add_argument("--speed", type=float, default=1.5, help="|omega*| in rad/s")
+    p.add_argument("--speed", type=float, default=PROTOCOL.speed, help="|omega*| in rad/s")
     p.add_argument("--tracking-policy", help="policy name or folder that drives the tracking study (default: sweep)")
     p.add_argument("--recon-driver", help="policy name or folder that drives the reconstruction rollout")
     for key, value in BUDGETS["full"].items():

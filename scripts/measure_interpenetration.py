@@ -19,6 +19,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from orca_lerobot.protocol import PROTOCOL
 from orca_lerobot.rollout.load import load_policy
 from orca_lerobot.rollout.trials import trial_sim_config
 from orca_lerobot.rollout.vecenv import OrcaVecEnv
@@ -62,7 +63,7 @@ def main() -> None:
     p.add_argument("--seconds", type=float, default=20.0)
     p.add_argument("--seed", type=int, default=12345)
     p.add_argument("--cube", type=float, default=55.0)
-    p.add_argument("--speeds", type=float, nargs="+", default=[1.5, -1.5])
+    p.add_argument("--speeds", type=float, nargs="+", default=[PROTOCOL.speed, -PROTOCOL.speed])
     p.add_argument("--no-hand-contacts", action="store_true")
     p.add_argument("--json", type=Path)
     a = p.parse_args()

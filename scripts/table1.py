@@ -16,15 +16,12 @@ import time
 from pathlib import Path
 
 from orca_lerobot.eval.cell import evaluate_cell
+from orca_lerobot.eval.stats import fmt_ci
 from orca_lerobot.eval.tables import TABLE_I_ROWS, policy_folders
 from orca_lerobot.protocol import PROTOCOL
 
 CELLS = {"sim 55 mm": ("sim", 55.0), "sim 65 mm": ("sim", 65.0), "proxy 55 mm": ("proxy", 55.0)}
 METRICS = (("rpm", 2), ("dfsr", 1), ("dc", 2))
-
-
-def fmt(ci: dict, digits: int) -> str:
-    return "n/a" if ci["mean"] is None else f"{ci['mean']:.{digits}f} [{ci['lo']:.{digits}f}, {ci['hi']:.{digits}f}]"
 
 
 def main() -> None:
@@ -49,7 +46,7 @@ def main() -> None:
                 "ci95"
             ]
         rows[name] = cells
-        lines.append(f"| {title} | " + " | ".join(fmt(cells[c][m], d) for c in CELLS for m, d in METRICS) + " |")
+        lines.append(f"| {title} | " + " | ".join(fmt_ci(cells[c][m], d) for c in CELLS for m, d in METRICS) + " |")
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     text = (

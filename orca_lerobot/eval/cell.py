@@ -10,17 +10,16 @@ import torch
 from orca_lerobot.eval import cache
 from orca_lerobot.eval.conditions import resolve, sim_config
 from orca_lerobot.eval.stats import bootstrap_ci
-from orca_lerobot.protocol import EvalProtocol
+from orca_lerobot.protocol import PROTOCOL, EvalProtocol
 from orca_lerobot.rollout.trials import run_trials
 from orca_lerobot.sim.metrics import strict_json
 
 METRICS = ("rpm", "ra", "dfsr", "dc", "omega_z")
-NOMINAL = EvalProtocol()
 
 
 def evaluate_cell(
     policy_dir: str | Path,
-    protocol: EvalProtocol = NOMINAL,
+    protocol: EvalProtocol = PROTOCOL,
     use_cache: bool = True,
     cache_dir: Path = cache.CACHE_DIR,
     progress: bool = False,

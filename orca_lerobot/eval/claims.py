@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from orca_lerobot.eval.cell import evaluate_cell
-from orca_lerobot.eval.stats import bonferroni, bootstrap_ci, compare, verdict
+from orca_lerobot.eval.stats import bonferroni, bootstrap_ci, compare, fmt_ci, verdict
 from orca_lerobot.protocol import PROTOCOL, EvalProtocol
 
 # Where a claim is tested: the nominal cell, the grid's hard conditions and the proxy.
@@ -105,9 +105,6 @@ def claims_table(policies: dict[str, Path], base: EvalProtocol = PROTOCOL, run: 
 
 
 def markdown(rows: list[dict]) -> str:
-    def ci(x: dict) -> str:
-        return "n/a" if x["mean"] is None else f"{x['mean']:.2f} [{x['lo']:.2f}, {x['hi']:.2f}]"
-
     lines = [
         "| # | claim | metric | A (paper: better) | B | A: mean [95% CI] | B: mean [95% CI] | effect r "
         "| p (Bonferroni) | verdict |",
@@ -117,7 +114,7 @@ def markdown(rows: list[dict]) -> str:
         p = "n/a" if r["p_bonferroni"] is None else f"{r['p_bonferroni']:.2g}"
         e = "n/a" if r["effect_r"] is None else f"{r['effect_r']:+.2f}"
         lines.append(
-            f"| {r['claim']} | {r['text']} | {r['metric']} | {r['better']} | {r['worse']} | {ci(r['a'])} | "
-            f"{ci(r['b'])} | {e} | {p} | {r['verdict']} |"
+            f"| {r['claim']} | {r['text']} | {r['metric']} | {r['better']} | {r['worse']} | {fmt_ci(r['a'])} | "
+            f"{fmt_ci(r['b'])} | {e} | {p} | {r['verdict']} |"
         )
     return "\n".join(lines)

@@ -24,6 +24,14 @@ def _clean(x) -> np.ndarray:
     return a[np.isfinite(a)]
 
 
+def fmt_ci(ci: dict, digits: int = 2) -> str:
+    """An interval as ``Interval.to_json`` (and the cache's ``ci95``) holds it: ``mean [lo, hi]``,
+    ``n/a`` when undefined."""
+    if ci.get("mean") is None:
+        return "n/a"
+    return f"{ci['mean']:.{digits}f} [{ci['lo']:.{digits}f}, {ci['hi']:.{digits}f}]"
+
+
 @dataclass(frozen=True)
 class Interval:
     mean: float
@@ -32,9 +40,7 @@ class Interval:
     n: int
 
     def fmt(self, digits: int = 2) -> str:
-        if self.n == 0 or not np.isfinite(self.mean):
-            return "n/a"
-        return f"{self.mean:.{digits}f} [{self.lo:.{digits}f}, {self.hi:.{digits}f}]"
+        return fmt_ci(self.to_json(), digits)
 
     def to_json(self) -> dict:
         finite = self.n > 0 and np.isfinite(self.mean)

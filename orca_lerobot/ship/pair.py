@@ -15,6 +15,7 @@ from pathlib import Path
 
 from orca_lerobot.eval.cache import CACHE_DIR
 from orca_lerobot.eval.cell import evaluate_cell
+from orca_lerobot.eval.stats import fmt_ci
 from orca_lerobot.protocol import PROTOCOL, EvalProtocol
 from orca_lerobot.rollout.load import check_finite_weights
 from orca_lerobot.rollout.rsl_rl_policy import PAIR_MEMBERS, export_pair
@@ -95,8 +96,7 @@ def plot_curves(curves: dict[str, Path], png: Path) -> Path:
 
 
 def _cell(r: dict, key: str, digits: int = 2) -> str:
-    ci = r["ci95"][key]
-    return "n/a" if ci["mean"] is None else f"{ci['mean']:.{digits}f} [{ci['lo']:.{digits}f}, {ci['hi']:.{digits}f}]"
+    return fmt_ci(r["ci95"][key], digits)
 
 
 def card(out: Path, runs: dict[str, Path], cells: dict, protocol: EvalProtocol) -> str:

@@ -2,8 +2,8 @@
 (condition, world, cube, command, trials, seconds, seed) and the simulation's code.
 
 A report rerun then evaluates only what changed: new weights, a new cell, or a change to the
-physics (any file of ``orca_lerobot/sim``, the rollout layer or the grid), which rightly invalidates
-every result. Records are small JSON (per-trial values, with the git commit and fingerprints) and
+physics or the policy code (``CODE``: the task, its constants, the adapters, the grid), which
+rightly invalidates every result. Records are small JSON (per-trial values, with the git commit and fingerprints) and
 are committed under ``reports/evals/`` so the report regenerates without retraining.
 """
 
@@ -22,7 +22,20 @@ from orca_lerobot.protocol import EvalProtocol
 ROOT = Path(__file__).resolve().parents[2]
 CACHE_DIR = ROOT / "reports" / "evals"
 CARD_FILES = {"README.md", "eval.json", "learning_curve.csv", "learning_curve.png", "throughput.json"}
-CODE = ("orca_lerobot/sim", "orca_lerobot/rollout", "orca_lerobot/command.py", "configs/eval/grid.yaml")
+# What an evaluation's numbers depend on besides the weights: the task and its constants, the
+# command path, the policy adapters and the pt policy's code, the grid. (Collection is not on the
+# path: changing it must not invalidate every result.)
+CODE = (
+    "orca_lerobot/sim",
+    "orca_lerobot/rollout",
+    "orca_lerobot/policies",
+    "orca_lerobot/command.py",
+    "orca_lerobot/constants.py",
+    "orca_lerobot/hand.py",
+    "orca_lerobot/schema.py",
+    "configs/eval/grid.yaml",
+)
+NOT_ON_THE_PATH = {"orca_lerobot/rollout/collect.py"}
 
 
 def fingerprint(policy_dir: str | Path) -> str:
@@ -40,11 +53,13 @@ def fingerprint(policy_dir: str | Path) -> str:
 
 @cache
 def code_fingerprint() -> str:
-    """sha256 of the simulation's and harness's source: results depend on the physics."""
+    """sha256 of the source an evaluation runs (``CODE``): results depend on the physics."""
     h = hashlib.sha256()
     for rel in CODE:
         path = ROOT / rel
         for p in sorted(path.rglob("*.py")) if path.is_dir() else [path]:
+            if str(p.relative_to(ROOT)) in NOT_ON_THE_PATH:
+                continue
             h.update(str(p.relative_to(ROOT)).encode())
             h.update(p.read_bytes())
     return h.hexdigest()[:16]

@@ -1,15 +1,23 @@
 # Extero-PPO baseline: proprioception plus the object pose as a camera pipeline gives it (noise,
 # 2 control steps of latency, 10% lost frames: orca_lerobot/teacher/vecenv.py CameraPoseModel).
 actor: extero
-run_dir: runs/extero_ppo
+run_dir: runs/extero_ppo_general  # fine-tuned from the first-task Extero-PPO, as the +z teacher was
 sim:
   num_envs: 256
   cube_size_mm: 55
+  cube_size_range_mm: [45, 65]  # the teacher's task (configs/teacher.yaml), so Table I compares like with like
   nthread: 1
   seed: 2
   task:
+    max_step_rad: 0.3
+    latency_steps: 1
     command:
-      random_sign: false  # as the teacher's (configs/teacher.yaml)
+      random_sign: false
+      direction: 1
+      speed_range: [0.5, 1.5]
+      resample_prob: 0.3
+    push:
+      prob: 0.01
 checkpoint_minutes: 3.0
 eval_interval: 50
 # the teacher's curriculum (configs/teacher.yaml), so all three PPO policies train under one rule

@@ -8,6 +8,7 @@ low-level controller is joint-space PD (MuJoCo position actuators), as in the pa
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import mujoco
@@ -100,6 +101,36 @@ def mat_to_quat(mat: np.ndarray) -> np.ndarray:
 
 def cube_mass(size_mm: float) -> float:
     return CUBE_DENSITY * (size_mm / 1000.0) ** 3
+
+
+# The fields of a cube's collision extent; ``mujoco.batch.Batch.expand`` needs them written together.
+CUBE_GEOMETRY_FIELDS = ("geom_size", "geom_rbound", "geom_aabb")
+
+
+def write_cube_size(
+    fields: Mapping[str, np.ndarray],
+    rows: np.ndarray | list[int],
+    size_mm: np.ndarray | list[float],
+    geom: int,
+    body: int,
+    mass_scale: np.ndarray | float = 1.0,
+    geometry: bool = True,
+) -> None:
+    """Write cubes of edges ``size_mm`` (one per row) into per-row model fields: a batch's expanded
+    fields, or one model's as ``{name: getattr(model, name)[None]}``.  The mass is the density's
+    times ``mass_scale``, the inertia a solid cube's; ``geometry``: the collision extent too (False:
+    the model's extent stays, only mass and inertia follow a rescaled density).  One function, so a
+    drawn size and the pre-grasp search's sized copy cannot disagree."""
+    size = np.asarray(size_mm, dtype=float)
+    if geometry:
+        half = size / 2000.0
+        fields["geom_size"][rows, geom] = half[:, None]
+        fields["geom_rbound"][rows, geom] = np.sqrt(3.0) * half
+        fields["geom_aabb"][rows, geom, 3:] = half[:, None]
+    edge = size / 1000.0
+    mass = CUBE_DENSITY * edge**3 * mass_scale
+    fields["body_mass"][rows, body] = mass
+    fields["body_inertia"][rows, body] = (mass * edge**2 / 6.0)[:, None]  # a solid cube
 
 
 def build_spec(cfg: ModelConfig = ModelConfig()) -> mujoco.MjSpec:

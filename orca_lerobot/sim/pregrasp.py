@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 
 from orca_lerobot.constants import target_position
-from orca_lerobot.sim.model import CUBE_SIZE_RANGE_MM, joint_qpos_addr
+from orca_lerobot.sim.model import CUBE_GEOMETRY_FIELDS, CUBE_SIZE_RANGE_MM, joint_qpos_addr, write_cube_size
 from orca_lerobot.sim.rotations import yaw_quat
 from orca_lerobot.sim.task import TaskConfig
 
@@ -102,9 +102,6 @@ def _smallest(ok, hi: float, iterations: int = 12) -> float:
 def _copy_with_cube(model: mujoco.MjModel, size_mm: float) -> mujoco.MjModel:
     """A copy of the model whose cube has edge ``size_mm`` (the fields a batch writes per env)."""
     m = copy.deepcopy(model)
-    g = m.geom("cube").id
-    half = size_mm / 2000.0
-    m.geom_size[g] = half
-    m.geom_rbound[g] = np.sqrt(3.0) * half
-    m.geom_aabb[g, 3:] = half
+    fields = {name: getattr(m, name)[None] for name in (*CUBE_GEOMETRY_FIELDS, "body_mass", "body_inertia")}
+    write_cube_size(fields, [0], [size_mm], m.geom("cube").id, m.body("cube").id)
     return m

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from orca_lerobot.sim.model import CUBE_DENSITY, check_cube_size, combined_friction
+from orca_lerobot.sim.model import CUBE_GEOMETRY_FIELDS, check_cube_size, combined_friction, write_cube_size
 
 
 @dataclass(frozen=True)
@@ -68,9 +68,9 @@ class Randomizer:
                 "actuator_biasprm",
             )
         }
-        sized = cube_size_range_mm is not None and cube >= 0
+        self.sized = sized = cube_size_range_mm is not None and cube >= 0
         names = list(self.nominal) if cfg.enabled or sized else []
-        names += ["geom_size", "geom_rbound", "geom_aabb"] if sized else []
+        names += list(CUBE_GEOMETRY_FIELDS) if sized else []
         self.fields = {name: batch.expand(name) for name in names}
         self.batch = batch
         n = batch.nsim
@@ -94,10 +94,9 @@ class Randomizer:
         if not self.fields or len(ids) == 0:
             return
         c, f, nom, p = self.cfg, self.fields, self.nominal, self.params
-        if self.size_range is not None and self.cube_body >= 0:
+        if self.sized:
             for i in ids:  # drawn first and from its own call, so a draw does not depend on DR
                 p["cube_size_mm"][i] = rngs[i].uniform(*self.size_range)
-            self._write_cube_size(ids)
         if not c.enabled:
             self._write_mass(ids)
             self.batch.set_const(ids)
@@ -127,26 +126,18 @@ class Randomizer:
         self.batch.set_const(ids)
 
     def _write_mass(self, ids: np.ndarray) -> None:
-        """Link and cube masses (and inertias) from the scales and the drawn cube size."""
+        """Link and cube masses (and inertias) from the scales and the drawn cube size, with the
+        drawn size's collision extent."""
         f, nom, p = self.fields, self.nominal, self.params
         mass_scale = np.ones((len(ids), self.model.nbody))
         mass_scale[:, self.hand_bodies] = p["link_mass_scale"][ids]
         mass = nom["body_mass"] * mass_scale
         inertia = nom["body_inertia"] * mass_scale[..., None]
-        if self.cube_body >= 0:
-            edge = p["cube_size_mm"][ids] / 1000.0
-            m = CUBE_DENSITY * edge**3 * p["cube_mass_scale"][ids]
-            mass[:, self.cube_body] = m
-            inertia[:, self.cube_body] = (m * edge**2 / 6.0)[:, None]  # a solid cube
         f["body_mass"][ids] = mass
         f["body_inertia"][ids] = inertia
-
-    def _write_cube_size(self, ids: np.ndarray) -> None:
-        half = self.params["cube_size_mm"][ids] / 2000.0
-        g, f = self.cube_geom, self.fields
-        f["geom_size"][ids, g] = half[:, None]
-        f["geom_rbound"][ids, g] = np.sqrt(3.0) * half
-        f["geom_aabb"][ids, g, 3:] = half[:, None]
+        if self.cube_body >= 0:
+            size, scale = p["cube_size_mm"][ids], p["cube_mass_scale"][ids]
+            write_cube_size(f, ids, size, self.cube_geom, self.cube_body, scale, geometry=self.sized)
 
     def describe(self, i: int) -> dict[str, float | list[float]]:
         """One env's draw, for the dataset's per-episode metadata."""

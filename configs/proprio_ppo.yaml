@@ -18,9 +18,10 @@ sim:
       resample_prob: 0.3
     push:
       prob: 0.01
+    # the teacher's curriculum (configs/teacher.yaml), so all three PPO policies train under one rule
+    curriculum:
+      iterations: 1000
+      terms: [pos, mag, smooth, vel, act, rate]
 checkpoint_minutes: 3.0
 eval_interval: 50
-# the teacher's curriculum (configs/teacher.yaml), so all three PPO policies train under one rule
-ramp_iterations: 1000
-ramp_terms: [pos, mag, smooth, vel, act, rate]
 action_scale: null

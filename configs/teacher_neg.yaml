@@ -22,12 +22,13 @@ sim:
       resample_prob: 0.3  # a third of the episodes change speed once: follow the command, not a habit
     push:
       prob: 0.01  # about one push per 5 s (HORA, LEAP hand sim)
+    # Curriculum (2-CPU budget): only the direction term is at the paper's weight from the start;
+    # the "holding" rewards (position, speed magnitude) and every regularizer ramp in linearly over
+    # the first `iterations`, so that turning the cube, not holding it still, is the first optimum.
+    # (Measured here: eval RPM 1.0 after 13 min this way, <= 0.34 with the other curricula tried.)
+    curriculum:
+      iterations: 1000
+      terms: [pos, mag, smooth, vel, act, rate]
 checkpoint_minutes: 3.0
 eval_interval: 50
-# Curriculum (2-CPU budget): only the direction term is at the paper's weight from the start; the
-# "holding" rewards (position, speed magnitude) and every regularizer ramp in linearly over
-# ramp_iterations, so that turning the cube, not holding it still, is the first optimum.
-# (Measured here: eval RPM 1.0 after 13 min this way, <= 0.34 with the other curricula tried.)
-ramp_iterations: 1000
-ramp_terms: [pos, mag, smooth, vel, act, rate]
 action_scale: null

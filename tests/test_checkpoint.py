@@ -58,7 +58,7 @@ def trained(tmp_path_factory):
     runner = tiny_runner(run)
     runner.learn(num_learning_iterations=1)
     torch.manual_seed(123)  # the torch RNG state the checkpoint must bring back
-    runner.save(force=True)
+    runner.save()
     return runner, run
 
 
@@ -105,7 +105,7 @@ def test_a_legacy_checkpoint_pt_resumes_with_weights_only(trained, tmp_path):
     other.env.sim.reset_all = lambda: None
     assert other.resume() == legacy_run / LEGACY_CHECKPOINT
     assert_same(saved_state(runner), saved_state(other))
-    other.save(force=True)  # the next save is the new format, beside the old file
+    other.save()  # the next save is the new format, beside the old file
     assert other.resume() == legacy_run / CHECKPOINT
 
 

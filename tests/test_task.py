@@ -28,7 +28,7 @@ def test_perfect_tracking_earns_the_paper_weights():
 
 
 def test_drop_penalty_only_on_the_dropping_step():
-    cfg = T.RewardConfig(w_drop=-100.0)
+    cfg = T.RewardConfig(scales={"drop": -100.0})
     args = [np.zeros((2, 3)) + TARGET, TARGET, np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3))]
     args += [np.zeros((2, 17))] * 3
     r = T.reward_terms(cfg, *args, drop=np.array([True, False]))

@@ -128,14 +128,18 @@ class CubeRotationBatch:
         self.episode_step = np.zeros(n, dtype=int)
         self.episode_return = np.zeros(n)
         self.metrics = RotationMetrics(n, CONTROL_DT)
-        self.ramp_scale = 1.0  # a training curriculum may ramp reward terms in (teacher.config)
-        self.ramped_terms: tuple[str, ...] = ()  # which terms ramp_scale applies to
+        self.curriculum_scales = cfg.task.curriculum.scales(None)  # all 1 until training sets its progress
         z = np.zeros((n, hand.NUM_JOINTS))
         self.sensor = {"joint_pos": z.copy(), "joint_vel": z.copy(), "motor_pos": z.copy(), "motor_vel": z.copy()}
         # the last readings, newest first, for latency: history[k] is the reading k steps old
         depth = max(cfg.task.latency_steps, PROXY.latency_steps if cfg.world == "proxy" else 0) + 1
         self.history = [{k: v.copy() for k, v in self.sensor.items()} for _ in range(depth)]
         self.reset_all()
+
+    def set_progress(self, iteration: int) -> None:
+        """Training's progress: the reward curriculum's scales (TaskConfig.curriculum) for the
+        learning iteration about to collect its rollouts."""
+        self.curriculum_scales = self.cfg.task.curriculum.scales(iteration)
 
     @property
     def applied(self) -> np.ndarray:
@@ -261,7 +265,7 @@ class CubeRotationBatch:
             self.prev_action,
             drop,
         )
-        scaled = {k: v * (self.ramp_scale if k in self.ramped_terms else 1.0) for k, v in terms.items()}
+        scaled = {k: v * self.curriculum_scales[k] for k, v in terms.items()}
         paid = sum(v for k, v in scaled.items() if k != "drop")
         reward = CONTROL_DT * (np.where(drop, 0.0, paid) + scaled["drop"])
         self.prev_action = a

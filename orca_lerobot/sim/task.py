@@ -18,14 +18,32 @@ import numpy as np
 from orca_lerobot import hand
 from orca_lerobot.constants import CONTROL_DT
 
+REWARD_TERMS = ("pos", "mag", "dir", "smooth", "vel", "act", "rate", "drop")
+# Each term's scale, keyed by the names reward_terms returns (Playground's reward_config.scales): the
+# paper's seven weights, and the drop penalty.
+REWARD_SCALES: dict[str, float] = {
+    "pos": 10.0,
+    "mag": 30.0,
+    "dir": 60.0,
+    "smooth": -1.0,  # angular acceleration, (rad/s per control step)^2
+    "vel": -1e-5,
+    "act": -2e-4,
+    "rate": -0.075,
+    # Not one of the paper's seven: a penalty on the step that drops the cube, as MuJoCo
+    # Playground's rotate-z has (termination -100). 0, the paper's reward, where a drop costs the
+    # episode's remaining rewards, is what the shipped teacher uses; -4000 did not help here.
+    "drop": 0.0,
+}
+
 
 @dataclass(frozen=True)
 class RewardConfig:
-    w_pos: float = 10.0
+    """The terms' scales by name and the kernels' widths. A config naming some scales
+    (``scales: {drop: -100}``) keeps the defaults of the others, as a draccus override would not."""
+
+    scales: dict[str, float] = field(default_factory=lambda: dict(REWARD_SCALES))
     sigma_pos: float = 0.02  # m
-    w_mag: float = 30.0
     sigma_mag: float = 0.5  # rad/s (not given by the paper)
-    w_dir: float = 60.0
     # cos(omega, omega*) is undefined at omega = 0 and a coin flip near it, so below the commanded
     # speed the term is the projection omega . omega* / |omega*|^2 (0 at rest, 1 at the command: a
     # gradient towards turning at all) and above it the paper's cosine. r_dir is then flat from the
@@ -33,17 +51,44 @@ class RewardConfig:
     # speed and sign. (The first teacher's fixed 1 rad/s knee put the 0.5 rad/s optimum at 1 rad/s.)
     # dir_min_speed only keeps the knee above 0 for a zero command.
     dir_min_speed: float = 0.05  # rad/s
-    w_smooth: float = -1.0  # angular acceleration, (rad/s per control step)^2
-    w_vel: float = -1e-5
-    w_act: float = -2e-4
-    w_rate: float = -0.075
-    # Not one of the paper's seven: a penalty on the step that drops the cube, as MuJoCo
-    # Playground's rotate-z has (termination -100). 0, the paper's reward, where a drop costs the
-    # episode's remaining rewards, is what the shipped teacher uses; -4000 did not help here.
-    w_drop: float = 0.0
+
+    def __post_init__(self):
+        unknown = sorted(set(self.scales) - set(REWARD_TERMS))
+        if unknown:
+            raise ValueError(f"reward.scales: unknown reward terms {unknown}; known: {list(REWARD_TERMS)}")
+        full = {k: float(self.scales.get(k, REWARD_SCALES[k])) for k in REWARD_TERMS}
+        object.__setattr__(self, "scales", full)
 
 
-REWARD_TERMS = ("pos", "mag", "dir", "smooth", "vel", "act", "rate", "drop")
+@dataclass(frozen=True)
+class CurriculumConfig:
+    """A reward curriculum as per-term scales over training (Isaac Lab's curriculum terms): each
+    term in ``terms`` is multiplied by min(1, iteration / iterations), the others by 1.
+
+    Measured on this machine: with every term at full weight PPO settles on holding the cube still
+    (r_pos and r_mag pay ~14/step for it); ramping the holding rewards and the regularizers in lets
+    it find turning first. ``iterations`` 0: the full scales from the start."""
+
+    iterations: int = 1000
+    terms: tuple[str, ...] = ("pos", "mag", "vel", "act", "rate")
+
+    def __post_init__(self):
+        unknown = [t for t in self.terms if t not in REWARD_TERMS]
+        if unknown:
+            raise ValueError(f"curriculum.terms: unknown reward terms {unknown}; known: {list(REWARD_TERMS)}")
+        if self.iterations < 0:
+            raise ValueError(f"curriculum.iterations must be >= 0, got {self.iterations}")
+        object.__setattr__(self, "terms", tuple(self.terms))
+
+    def ramp(self, iteration: int) -> float:
+        """The ramped terms' scale while learning iteration ``iteration`` (0-based) collects its
+        rollouts; 1 once the ramp is over."""
+        return min(1.0, iteration / self.iterations) if self.iterations > 0 else 1.0
+
+    def scales(self, iteration: int | None) -> dict[str, float]:
+        """Every term's curriculum scale at ``iteration``; None (not training): all 1."""
+        ramp = 1.0 if iteration is None else self.ramp(iteration)
+        return {k: ramp if k in self.terms else 1.0 for k in REWARD_TERMS}
 
 
 @dataclass(frozen=True)
@@ -119,7 +164,9 @@ class TaskConfig:
             "pinky_pip": 51,
         }
     )
-    reward: RewardConfig = RewardConfig()
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    # Applied only while training reports its progress (CubeRotationBatch.set_progress).
+    curriculum: CurriculumConfig = CurriculumConfig()
     command: CommandConfig = CommandConfig()
     push: PushConfig = PushConfig()
 
@@ -164,22 +211,23 @@ def reward_terms(
     action_prev: np.ndarray,
     drop: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
-    """The paper's seven terms and the drop penalty, unscaled by dt; omega is measured at the
-    control rate."""
+    """The paper's seven terms and the drop penalty, each times its scale (``cfg.scales``),
+    unscaled by dt; omega is measured at the control rate."""
     dist = np.linalg.norm(cube_pos - target, axis=-1)
     speed = np.linalg.norm(omega, axis=-1)
     speed_cmd = np.linalg.norm(omega_cmd, axis=-1)
     knee = np.maximum(speed_cmd, cfg.dir_min_speed)
     cos = np.sum(omega * omega_cmd, axis=-1) / (np.maximum(speed, knee) * knee)
+    w = cfg.scales
     return {
-        "pos": cfg.w_pos * np.exp(-dist / cfg.sigma_pos),
-        "mag": cfg.w_mag * np.exp(-np.abs(speed - speed_cmd) / cfg.sigma_mag),
-        "dir": cfg.w_dir * cos,
-        "smooth": cfg.w_smooth * np.sum((omega - omega_prev) ** 2, axis=-1),
-        "vel": cfg.w_vel * np.sum(qvel**2, axis=-1),
-        "act": cfg.w_act * np.sum(action**2, axis=-1),
-        "rate": cfg.w_rate * np.sum((action - action_prev) ** 2, axis=-1),
-        "drop": cfg.w_drop * (np.zeros(len(dist)) if drop is None else drop.astype(float)),
+        "pos": w["pos"] * np.exp(-dist / cfg.sigma_pos),
+        "mag": w["mag"] * np.exp(-np.abs(speed - speed_cmd) / cfg.sigma_mag),
+        "dir": w["dir"] * cos,
+        "smooth": w["smooth"] * np.sum((omega - omega_prev) ** 2, axis=-1),
+        "vel": w["vel"] * np.sum(qvel**2, axis=-1),
+        "act": w["act"] * np.sum(action**2, axis=-1),
+        "rate": w["rate"] * np.sum((action - action_prev) ** 2, axis=-1),
+        "drop": w["drop"] * (np.zeros(len(dist)) if drop is None else drop.astype(float)),
     }
 
 

@@ -81,6 +81,7 @@ def save_checkpoint(state: dict, path: Path) -> Path:
     """Write ``state`` atomically (beside, then rename)."""
     from safetensors.torch import save_file
 
+    path.parent.mkdir(parents=True, exist_ok=True)
     tensors: dict[str, torch.Tensor] = {}
     meta = json.dumps(_encode(state, tensors, ""), allow_nan=False)
     tmp = path.with_name(path.name + ".tmp")
@@ -89,9 +90,18 @@ def save_checkpoint(state: dict, path: Path) -> Path:
     return path
 
 
+def is_safetensors(path: Path) -> bool:
+    """A safetensors file starts with its header's length (8 bytes) and the JSON header; a
+    ``torch.save`` file is a zip (``PK``) or a bare pickle."""
+    with Path(path).open("rb") as f:
+        head = f.read(9)
+    return len(head) == 9 and head[8:9] == b"{"
+
+
 def load_checkpoint(path: Path) -> dict:
-    """A checkpoint of either format, read without running code."""
-    if path.suffix == ".pt":
+    """A checkpoint of either format (told by its content, since rsl_rl names its snapshots
+    ``model_<it>.pt``), read without running code."""
+    if not is_safetensors(path):
         return load_legacy(path)
     from safetensors import safe_open
 

@@ -6,9 +6,12 @@ fits two CPU cores, and each departure says why.
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 from dataclasses import dataclass, field
 
 from orca_lerobot.sim.batch import SimConfig
+from orca_lerobot.sim.task import REWARD_TERMS, CurriculumConfig, RewardConfig
 
 
 @dataclass
@@ -53,13 +56,10 @@ class TrainConfig:
     eval_interval: int = 50  # iterations between deterministic evaluations (the learning curve)
     eval_envs: int = 8
     eval_seconds: float = 20.0
-    # A reward curriculum (as Isaac Lab's): the terms in ramp_terms grow linearly from 0 to the
-    # paper's weight over ramp_iterations (0 = the paper's weights from the start).  Measured on
-    # this machine: with every term at full weight PPO settles on holding the cube still (r_pos
-    # and r_mag pay ~14/step for it); ramping only the regularizers lets it shake the cube, which
-    # r_mag pays for in either direction.  So the holding rewards ramp in and "smooth" never does.
-    ramp_iterations: int = 1000
-    ramp_terms: list[str] = field(default_factory=lambda: ["pos", "mag", "vel", "act", "rate"])
+    # Deprecated spellings of sim.task.curriculum (iterations, terms), read so that older configs and
+    # the configs stored in older checkpoints still load; __post_init__ moves them there.
+    ramp_iterations: int | None = None
+    ramp_terms: list[str] | None = None
     # The actor's action space (teacher.action_space). None: the paper's absolute mapping over the
     # ROM. A float: a residual of that many radians around the pre-grasp home pose, as MuJoCo
     # Playground's LEAP-hand rotate-z (0.6). Measured here, the paper's mapping learned a 7 RPM
@@ -67,3 +67,50 @@ class TrainConfig:
     action_scale: float | None = None
     torch_threads: int = 1
     quiet: bool = True  # one progress line per iteration instead of rsl_rl's block
+
+    def __post_init__(self) -> None:
+        if self.ramp_iterations is None and self.ramp_terms is None:
+            return
+        task = self.sim.task
+        old = task.curriculum
+        legacy = CurriculumConfig(
+            iterations=old.iterations if self.ramp_iterations is None else self.ramp_iterations,
+            terms=old.terms if self.ramp_terms is None else tuple(self.ramp_terms),
+        )
+        if old != CurriculumConfig() and old != legacy:
+            raise ValueError(
+                f"ramp_iterations/ramp_terms ({legacy}) contradict sim.task.curriculum ({old}): "
+                "keep only sim.task.curriculum"
+            )
+        self.sim = dataclasses.replace(self.sim, task=dataclasses.replace(task, curriculum=legacy))
+        self.ramp_iterations = self.ramp_terms = None
+
+
+def upgrade_config(config: dict) -> dict:
+    """A TrainConfig as a dict in older field names (a checkpoint's stored config, a shipped
+    policy's ``train_config``) in today's: ``sim.task.reward.w_<term>`` -> ``reward.scales``, the
+    top-level ``ramp_iterations`` / ``ramp_terms`` -> ``sim.task.curriculum``."""
+    out = copy.deepcopy(config)
+    task = out.setdefault("sim", {}).setdefault("task", {})
+    reward = task.get("reward")
+    if isinstance(reward, dict) and "scales" not in reward:
+        reward["scales"] = {t: reward.pop(f"w_{t}") for t in REWARD_TERMS if f"w_{t}" in reward}
+    ramp_iterations, ramp_terms = out.pop("ramp_iterations", None), out.pop("ramp_terms", None)
+    if ramp_iterations is not None or ramp_terms is not None:
+        default = CurriculumConfig()
+        curriculum = task.setdefault("curriculum", {"iterations": default.iterations, "terms": list(default.terms)})
+        if ramp_iterations is not None:
+            curriculum["iterations"] = ramp_iterations
+        if ramp_terms is not None:
+            curriculum["terms"] = list(ramp_terms)
+    out["ramp_iterations"] = out["ramp_terms"] = None
+    return out
+
+
+def reward_of(config: dict) -> tuple[RewardConfig, CurriculumConfig]:
+    """The reward and its curriculum that a stored TrainConfig dict (either spelling) trained with."""
+    task = upgrade_config(config)["sim"]["task"]
+    curriculum = task.get("curriculum", {})
+    return RewardConfig(**task.get("reward", {})), CurriculumConfig(
+        **{k: tuple(v) if k == "terms" else v for k, v in curriculum.items()}
+    )

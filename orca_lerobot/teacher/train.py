@@ -3,7 +3,9 @@
 The runner owns PPO, TensorBoard logging and the training loop; this module adds what a
 2-core budget needs: atomic checkpoints every few minutes with the RNG state (a SIGKILL loses at
 most one interval), ``--resume``, a wall-clock budget per chunk, a one-line progress report, a
-deterministic evaluation every few iterations, and the learning curve as CSV.
+deterministic evaluation every few iterations, the learning curve as CSV, and the task's reward
+curriculum told the training's progress. It all hangs on rsl_rl's per-iteration ``Logger.log``
+(``IterationLogger``), the one call its loop makes after each update.
 """
 
 from __future__ import annotations
@@ -13,22 +15,25 @@ import csv
 import dataclasses
 import io
 import json
+import os
 import signal
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import torch
 from rsl_rl.runners import OnPolicyRunner
+from rsl_rl.utils.logger import Logger
 
+from orca_lerobot import hand
 from orca_lerobot.protocol import PROTOCOL
 from orca_lerobot.rollout.action_space import ActionMap
 from orca_lerobot.rollout.rsl_rl_policy import RslRlPolicy, actor_model_cfg, export_policy
 from orca_lerobot.rollout.trials import format_metrics, run_trials, trial_sim_config
 from orca_lerobot.rollout.vecenv import ACTOR_GROUPS, OrcaVecEnv
-from orca_lerobot.sim.task import REWARD_TERMS
 from orca_lerobot.teacher.checkpoint import CHECKPOINT, find_checkpoint, load_checkpoint, save_checkpoint
-from orca_lerobot.teacher.config import TrainConfig
+from orca_lerobot.teacher.config import TrainConfig, reward_of
 
 CURVE = "learning_curve.csv"
 CURVE_FIELDS = (
@@ -57,14 +62,17 @@ EVAL_CELLS = (("", PROTOCOL.speed, None), ("_neg", -PROTOCOL.speed, None), ("_45
 
 
 class BudgetExceeded(Exception):
-    """Raised from the logging hook to end a chunk when its wall-clock budget is spent."""
+    """Raised from the per-iteration hook to end a chunk when its wall-clock budget is spent."""
 
 
 def runner_cfg(cfg: TrainConfig) -> dict:
     p = cfg.ppo
     return {
         "num_steps_per_env": p.num_steps_per_env,
-        "save_interval": 1,  # every iteration asks; TeacherRunner.save writes only when one is due
+        # rsl_rl's own model_<it> snapshots: with this interval only at a fresh run's first iteration
+        # and at the end of a run that completes (rsl_rl always writes those). The resumable
+        # checkpoint is written every checkpoint_minutes by the per-iteration hook.
+        "save_interval": max(1, cfg.max_iterations),
         "obs_groups": {"actor": list(ACTOR_GROUPS[cfg.actor]), "critic": ["critic"]},
         "actor": {"class_name": "MLPModel", **actor_model_cfg(p.actor_hidden_dims, p.activation, p.init_std)},
         "critic": {
@@ -93,47 +101,63 @@ def runner_cfg(cfg: TrainConfig) -> dict:
     }
 
 
+class IterationLogger(Logger):
+    """rsl_rl's logger, its console block silenced when ``quiet``, that hands each iteration's
+    timings and action std to ``on_iteration``: rsl_rl calls ``log`` once per learning iteration,
+    after the update."""
+
+    def __init__(self, *args, quiet: bool, on_iteration: Callable[[int, float, float, float], None], **kwargs):
+        super().__init__(*args, **kwargs)
+        self.quiet = quiet
+        self.on_iteration = on_iteration
+
+    def log(self, **kwargs) -> None:
+        if self.quiet:
+            with contextlib.redirect_stdout(io.StringIO()):
+                super().log(**kwargs)
+        else:
+            super().log(**kwargs)
+        std = float(kwargs["action_std"].mean())
+        self.on_iteration(kwargs["it"], kwargs["collect_time"], kwargs["learn_time"], std)
+
+
 class TeacherRunner(OnPolicyRunner):
     def __init__(self, env: OrcaVecEnv, cfg: TrainConfig):
         self.train_cfg = cfg
         self.run_dir = Path(cfg.run_dir)
         self.run_dir.mkdir(parents=True, exist_ok=True)
         super().__init__(env, runner_cfg(cfg), log_dir=str(self.run_dir / "tensorboard"), device="cpu")
+        # the logger rsl_rl built, as our subclass (its buffers are still empty)
+        self.logger = IterationLogger(
+            log_dir=self.logger.log_dir,
+            cfg=self.cfg,
+            env_cfg=self.env.cfg,
+            num_envs=self.env.num_envs,
+            is_distributed=self.is_distributed,
+            gpu_world_size=self.gpu_world_size,
+            gpu_global_rank=self.gpu_global_rank,
+            device=self.device,
+            quiet=cfg.quiet,
+            on_iteration=self._after_iteration,
+        )
         self.wall_before = 0.0  # minutes spent in earlier chunks
         self.env_steps_before = 0
         self.chunk_start = time.time()
         self.last_save = time.time()
         self.last_eval: dict | None = None
         self.env_only_steps_per_s = float("nan")
-        self.env.sim.ramp_scale = 0.0 if cfg.ramp_iterations > 0 else 1.0
-        unknown = [t for t in cfg.ramp_terms if t not in REWARD_TERMS]
-        if unknown:
-            raise ValueError(f"ramp_terms: unknown reward terms {unknown}; known: {list(REWARD_TERMS)}")
-        self.env.sim.ramped_terms = tuple(cfg.ramp_terms)
-        self._wrap_logger()
+        self.env.sim.set_progress(self.current_learning_iteration)
 
     # ------------------------------------------------------------------ time and logging
     def wall_minutes(self) -> float:
         return self.wall_before + (time.time() - self.chunk_start) / 60.0
 
-    def _wrap_logger(self) -> None:
-        original = self.logger.log
-
-        def log(**kw):
-            if self.train_cfg.quiet:
-                with contextlib.redirect_stdout(io.StringIO()):
-                    original(**kw)
-            else:
-                original(**kw)
-            self._after_iteration(kw["it"], kw["collect_time"], kw["learn_time"], float(kw["action_std"].mean()))
-
-        self.logger.log = log
-
     def _after_iteration(self, it: int, collect: float, learn: float, std: float) -> None:
+        """After learning iteration ``it``: the curriculum's next step, the learning curve, the
+        progress line, and a checkpoint when one is due or the chunk's budget is spent."""
         cfg = self.train_cfg
-        ramp = cfg.ramp_iterations
-        self.env.sim.ramp_scale = min(1.0, (it + 1) / ramp) if ramp > 0 else 1.0
-        self.logger.writer.add_scalar("Curriculum/ramp_scale", self.env.sim.ramp_scale, it)
+        self.env.sim.set_progress(it + 1)
+        self.logger.writer.add_scalar("Curriculum/ramp_scale", cfg.sim.task.curriculum.ramp(it + 1), it)
         steps = cfg.ppo.num_steps_per_env * self.env.num_envs
         ret = float(np.mean(self.logger.rewbuffer)) if len(self.logger.rewbuffer) else float("nan")
         row = {
@@ -165,8 +189,10 @@ class TeacherRunner(OnPolicyRunner):
             flush=True,
         )
         if cfg.wall_minutes is not None and (time.time() - self.chunk_start) / 60.0 >= cfg.wall_minutes:
-            self.save(force=True)
+            self.save()
             raise BudgetExceeded
+        if (time.time() - self.last_save) / 60.0 >= cfg.checkpoint_minutes:
+            self.save()
 
     def _append_curve(self, row: dict) -> None:
         path = self.run_dir / CURVE
@@ -207,11 +233,10 @@ class TeacherRunner(OnPolicyRunner):
             self.alg.train_mode()
 
     # ------------------------------------------------------------------ checkpoints
-    def save(self, path: str | None = None, infos: dict | None = None, force: bool = False) -> None:
-        """Atomic checkpoint (write beside, then rename) when one is due."""
-        due = (time.time() - self.last_save) / 60.0 >= self.train_cfg.checkpoint_minutes
-        if not (due or force):
-            return
+    def save(self, path: str | os.PathLike | None = None, infos: dict | None = None) -> Path:
+        """Write a checkpoint at ``path`` (default: the run's, which ``--resume`` reads), atomically
+        (beside, then rename); ``infos`` are stored beside what a resume restores. The format is
+        safetensors plus JSON whatever the name (rsl_rl's snapshots are named ``model_<it>.pt``)."""
         state = self.alg.save()
         state["iter"] = self.current_learning_iteration
         state["infos"] = {
@@ -221,9 +246,27 @@ class TeacherRunner(OnPolicyRunner):
             "env_rngs": [r.bit_generator.state for r in self.env.sim.rngs],
             "camera_rng": self.env.camera.rng.bit_generator.state,
             "config": json.dumps(dataclasses.asdict(self.train_cfg), default=str),
+            **(infos or {}),
         }
-        save_checkpoint(state, self.run_dir / CHECKPOINT)  # safetensors + JSON: loading runs no code
+        out = save_checkpoint(state, Path(path) if path is not None else self.run_dir / CHECKPOINT)
         self.last_save = time.time()
+        return out
+
+    def _note_reward_change(self, path: Path, stored: dict) -> None:
+        """Say so when this config's reward or curriculum is not the one the checkpoint trained with
+        (the run goes on under this config)."""
+        task = self.train_cfg.sim.task
+        try:
+            reward, curriculum = reward_of(stored)
+        except (TypeError, ValueError) as exc:
+            print(f"note: {path}: its stored reward config is not comparable ({exc})", flush=True)
+            return
+        if (reward, curriculum) != (task.reward, task.curriculum):
+            print(
+                f"note: {path} trained with reward {reward} and curriculum {curriculum}; "
+                f"it continues with reward {task.reward} and curriculum {task.curriculum}",
+                flush=True,
+            )
 
     def resume(self) -> Path | None:
         """Restore the run's checkpoint (either format, neither runs code); its path, or None."""
@@ -233,9 +276,10 @@ class TeacherRunner(OnPolicyRunner):
         state = load_checkpoint(path)
         self.alg.load(state, None, strict=True)
         self.current_learning_iteration = state["iter"] + 1
-        ramp = self.train_cfg.ramp_iterations
-        self.env.sim.ramp_scale = min(1.0, self.current_learning_iteration / ramp) if ramp > 0 else 1.0
+        self.env.sim.set_progress(self.current_learning_iteration)
         info = state["infos"]
+        if "config" in info:
+            self._note_reward_change(path, json.loads(info["config"]))
         self.wall_before = info["wall_minutes"]
         self.env_steps_before = info["env_steps"]
         torch.set_rng_state(info["torch_rng"])
@@ -265,7 +309,7 @@ def measure_env_only(env: OrcaVecEnv, seconds: float = 3.0) -> float:
     n, t0, steps = env.num_envs, time.perf_counter(), 0
     rng = np.random.default_rng(0)
     while time.perf_counter() - t0 < seconds:
-        env.sim.step(rng.uniform(-1, 1, (n, env.num_actions)))
+        env.sim.step(rng.uniform(hand.ROM_LOW, hand.ROM_HIGH, (n, env.num_actions)))  # joint targets (rad)
         steps += n
     env.sim.reset_all()
     return steps / (time.perf_counter() - t0)
@@ -307,10 +351,10 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         except BudgetExceeded:
             print(f"chunk budget of {cfg.wall_minutes} min spent; checkpoint saved, continue with --resume", flush=True)
         except KeyboardInterrupt:
-            runner.save(force=True)
+            runner.save()
             print("interrupted: checkpoint saved, continue with --resume", flush=True)
         else:
-            runner.save(force=True)
+            runner.save()
         if runner.logger.writer is not None:
             runner.logger.writer.flush()
     export(runner, run_dir / "policy")

@@ -14,6 +14,7 @@ import hashlib
 import json
 import os
 import subprocess
+import time
 from functools import cache
 from pathlib import Path
 
@@ -78,27 +79,58 @@ def cell_key(policy_fp: str, protocol: EvalProtocol) -> str:
     return hashlib.sha256(spec.encode()).hexdigest()[:20]
 
 
-def record_path(policy_dir: str | Path, protocol: EvalProtocol, cache_dir: Path = CACHE_DIR) -> Path:
-    name = Path(policy_dir).resolve().name
+def record_path(
+    policy_dir: str | Path, protocol: EvalProtocol, cache_dir: Path = CACHE_DIR, name: str | None = None
+) -> Path:
+    """``<cache_dir>/<name>/<condition>_<world>_<key>.json``; ``name`` defaults to the folder's name
+    (the report's policy name, so its records stay findable after its weights leave the tree)."""
+    name = name or Path(policy_dir).resolve().name
     return (
         cache_dir / name / f"{protocol.condition}_{protocol.world}_{cell_key(fingerprint(policy_dir), protocol)}.json"
     )
 
 
-def load(policy_dir: str | Path, protocol: EvalProtocol, cache_dir: Path = CACHE_DIR) -> dict | None:
-    path = record_path(policy_dir, protocol, cache_dir)
-    if not path.is_file():
-        return None
+def _read(path: Path) -> dict | None:
     try:
         return json.loads(path.read_text())
-    except json.JSONDecodeError:
+    except (OSError, json.JSONDecodeError):
         return None  # a damaged record is re-evaluated, never trusted
 
 
-def store(policy_dir: str | Path, protocol: EvalProtocol, result: dict, cache_dir: Path = CACHE_DIR) -> dict:
+def load(
+    policy_dir: str | Path, protocol: EvalProtocol, cache_dir: Path = CACHE_DIR, name: str | None = None
+) -> dict | None:
+    path = record_path(policy_dir, protocol, cache_dir, name)
+    return _read(path) if path.is_file() else None
+
+
+def find_by_name(name: str, protocol: EvalProtocol, cache_dir: Path = CACHE_DIR) -> dict | None:
+    """The committed record of a policy whose weights are not here (an ablation rebuilt by
+    ``make students``): same protocol cell, preferring the current code; the newest such record.
+    A record made by other code is returned with ``"stale": true`` (the report says so)."""
+    want = dataclasses.asdict(protocol)
+    hits = []
+    for path in sorted((cache_dir / name).glob(f"{protocol.condition}_{protocol.world}_*.json")):
+        rec = _read(path)
+        if rec is not None and rec.get("protocol") == want:
+            hits.append(rec)
+    if not hits:
+        return None
+    current = [r for r in hits if r.get("code_fingerprint") == code_fingerprint()]
+    best = max(current or hits, key=lambda r: r.get("created", 0))
+    return {**best, "stale": not current}
+
+
+def store(
+    policy_dir: str | Path,
+    protocol: EvalProtocol,
+    result: dict,
+    cache_dir: Path = CACHE_DIR,
+    name: str | None = None,
+) -> dict:
     """Write the record atomically (a killed run leaves no half-written result that looks valid);
     returns it: the result with the protocol, fingerprints and git commit."""
-    path = record_path(policy_dir, protocol, cache_dir)
+    path = record_path(policy_dir, protocol, cache_dir, name)
     path.parent.mkdir(parents=True, exist_ok=True)
     record = {
         **result,
@@ -106,6 +138,7 @@ def store(policy_dir: str | Path, protocol: EvalProtocol, result: dict, cache_di
         "policy_fingerprint": fingerprint(policy_dir),
         "code_fingerprint": code_fingerprint(),
         "git_commit": git_commit(),
+        "created": round(time.time(), 1),
     }
     tmp = path.with_suffix(".tmp")
     tmp.write_text(json.dumps(record, indent=1, allow_nan=False) + "\n")

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from orca_lerobot.eval.cell import evaluate_cell
-from orca_lerobot.eval.stats import bonferroni, bootstrap_ci, compare, fmt_ci, verdict
+from orca_lerobot.eval.stats import bonferroni, bootstrap_ci, compare, compare_paired, fmt_ci, trend
 from orca_lerobot.protocol import PROTOCOL, EvalProtocol
 
 # Where a claim is tested: the nominal cell, the grid's hard conditions and the proxy.
@@ -41,8 +41,8 @@ NORECON = "pt_motor_norecon"
 
 
 def comparisons() -> list[Comparison]:
-    """Claims 1, 2, 3 and 5 of the paper, as policy pairs (claims 4 and 6 are the reconstruction
-    and tracking studies' own tests)."""
+    """Claims 1, 2, 3 and 5 of the paper, as policy pairs (claims 4 and 6 come from the
+    reconstruction and tracking studies: ``reconstruction_rows``, ``tracking_rows``)."""
     out = [
         Comparison(1, "PT-Joint rotates faster than Proprio-PPO", "pt_joint", "proprio_ppo", "rpm", True),
         Comparison(1, "PT-Joint rotates faster than Extero-PPO", "pt_joint", "extero_ppo", "rpm", True),
@@ -75,38 +75,148 @@ def pooled(policy_dir: Path, protocols: list[EvalProtocol], metric: str, run: Ca
     return np.array([np.nan if v is None else v for v in values], dtype=float)
 
 
-def claims_table(policies: dict[str, Path], base: EvalProtocol = PROTOCOL, run: Callable = evaluate_cell) -> list[dict]:
-    """One row per comparison whose two policies exist; Bonferroni over the rows that ran."""
+def _row(claim, text, metric, better, worse, cells, a, b, effect, p, sign) -> dict:
+    return {
+        "claim": claim,
+        "text": text,
+        "metric": metric,
+        "better": better,
+        "worse": worse,
+        "cells": cells,
+        "a": a,
+        "b": b,
+        "effect_r": None if not np.isfinite(effect) else round(sign * effect, 3),
+        "p": None if not np.isfinite(p) else float(p),
+        "_sign": sign,
+        "_effect": effect,
+    }
+
+
+def policy_rows(policies: dict[str, Path], base: EvalProtocol = PROTOCOL, run: Callable = evaluate_cell) -> list[dict]:
+    """Claims 1, 2, 3, 5: one row per comparison whose two policies exist (uncorrected)."""
     rows = []
-    todo = [c for c in comparisons() if c.better in policies and c.worse in policies]
-    for c in todo:
+    for c in (c for c in comparisons() if c.better in policies and c.worse in policies):
         ps = cells(c, base)
         a = pooled(policies[c.better], ps, c.metric, run)
         b = pooled(policies[c.worse], ps, c.metric, run)
         cmp = compare(a, b)
         sign = 1 if c.higher_is_better else -1
         rows.append(
-            {
-                "claim": c.claim,
-                "text": c.text,
-                "metric": c.metric,
-                "better": c.better,
-                "worse": c.worse,
-                "cells": [f"{p.world}:{p.condition}" for p in ps],
-                "a": bootstrap_ci(a).to_json(),
-                "b": bootstrap_ci(b).to_json(),
-                "effect_r": None if not np.isfinite(cmp.effect) else round(sign * cmp.effect, 3),
-                "p": None if not np.isfinite(cmp.p) else float(cmp.p),
-                "p_bonferroni": None if not np.isfinite(cmp.p) else bonferroni(cmp.p, len(todo)),
-                "verdict": verdict(cmp, sign, m=len(todo)),
-            }
+            _row(
+                c.claim,
+                c.text,
+                c.metric,
+                c.better,
+                c.worse,
+                [f"{p.world}:{p.condition}" for p in ps],
+                bootstrap_ci(a).to_json(),
+                bootstrap_ci(b).to_json(),
+                cmp.effect,
+                cmp.p,
+                sign,
+            )
         )
     return rows
 
 
+# Claim 4: the reconstruction study's encoders (names as eval.tables.RECON_MODELS) and its baselines.
+CLAIM_4 = (
+    ("Transformer", "LSTM", "object-position RMSE: Transformer < LSTM (motor, T=10)"),
+    ("LSTM", "MLP", "object-position RMSE: LSTM < MLP (motor, T=10)"),
+    ("Transformer", "constant mean", "object-position RMSE: Transformer < the constant-mean predictor"),
+    ("Transformer", "last known", "object-position RMSE: Transformer < the last-known position"),
+)
+
+
+def reconstruction_rows(per_condition: dict[str, dict]) -> list[dict]:
+    """Claim 4 from the reconstruction study's records: per-env RMSE paired by (condition, env),
+    pooled over the conditions; Wilcoxon signed-rank, lower is better."""
+    runs = {c: r for c, r in per_condition.items() if r}
+    rows = []
+    for better, worse, text in CLAIM_4:
+        if not runs or any(n not in next(iter(runs.values()))["object_total_mm"] for n in (better, worse)):
+            continue
+        a = np.concatenate([r["object_total_mm"][better] for r in runs.values()])
+        b = np.concatenate([r["object_total_mm"][worse] for r in runs.values()])
+        cmp = compare_paired(a, b)
+        rows.append(
+            _row(
+                4,
+                text,
+                "rmse_mm",
+                better,
+                worse,
+                [f"sim:{c}" for c in runs],
+                bootstrap_ci(a).to_json(),
+                bootstrap_ci(b).to_json(),
+                cmp.effect,
+                cmp.p,
+                -1,
+            )
+        )
+    return rows
+
+
+def tracking_rows(tracking: dict | None, source: str = "joint sensor") -> list[dict]:
+    """Claim 6 from the tracking study: the per-env deviation (reading - command, all finger joints)
+    rises over no cube < 45 < 55 < 65 mm; Page's trend test, effect the within-env Spearman rho."""
+    if not tracking or "per_env_deviation_deg" not in tracking:
+        return []
+    per = tracking["per_env_deviation_deg"][source]
+    conds = list(per)
+    blocks = np.array([per[c] for c in conds]).T  # (envs, conditions)
+    t = trend(blocks)
+    first, last = conds[0], conds[-1]
+    return [
+        _row(
+            6,
+            f"joint command-vs-actual deviation ({source}) grows with cube size ({' < '.join(conds)})",
+            "deviation_deg",
+            last,
+            first,
+            [f"sim:{c}" for c in conds],
+            bootstrap_ci(per[last]).to_json(),
+            bootstrap_ci(per[first]).to_json(),
+            t.rho,
+            t.p,
+            1,
+        )
+    ]
+
+
+def finalize(rows: list[dict], alpha: float = 0.05) -> list[dict]:
+    """Bonferroni across the whole table, and each row's verdict: ``agrees`` when the corrected test
+    rejects in the paper's direction, ``disagrees`` the other way, ``inconclusive`` otherwise."""
+    m = len(rows)
+    out = []
+    for r in rows:
+        r = dict(r)
+        sign, effect = r.pop("_sign"), r.pop("_effect")
+        p = bonferroni(r["p"], m) if r["p"] is not None else float("nan")
+        r["p_bonferroni"] = None if not np.isfinite(p) else p
+        if not np.isfinite(p) or p >= alpha or not np.isfinite(effect):
+            r["verdict"] = "inconclusive"
+        else:
+            r["verdict"] = "agrees" if np.sign(effect) == sign else "disagrees"
+        out.append(r)
+    return out
+
+
+def claims_table(
+    policies: dict[str, Path],
+    base: EvalProtocol = PROTOCOL,
+    run: Callable = evaluate_cell,
+    extra: list[dict] | None = None,
+) -> list[dict]:
+    """Every claim that can be tested: the policy comparisons (claims 1, 2, 3, 5) and ``extra`` rows
+    (claims 4 and 6, from ``reconstruction_rows`` / ``tracking_rows``); Bonferroni over all of them."""
+    rows = policy_rows(policies, base, run) + list(extra or [])
+    return finalize(sorted(rows, key=lambda r: r["claim"]))
+
+
 def markdown(rows: list[dict]) -> str:
     lines = [
-        "| # | claim | metric | A (paper: better) | B | A: mean [95% CI] | B: mean [95% CI] | effect r "
+        "| # | claim | metric | A (paper: better or larger) | B | A: mean [95% CI] | B: mean [95% CI] | effect r "
         "| p (Bonferroni) | verdict |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]

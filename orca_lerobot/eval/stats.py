@@ -121,3 +121,52 @@ def verdict(comparison: Comparison, expected_sign: int, m: int, alpha: float = 0
     if not np.isfinite(p) or p >= alpha:
         return "inconclusive"
     return "agrees" if np.sign(comparison.effect) == expected_sign else "disagrees"
+
+
+def compare_paired(a, b) -> Comparison:
+    """A vs B on paired values (the same env, state or seed in both): the Wilcoxon signed-rank test
+    and the matched-pairs rank-biserial r (the share of rank mass where a > b minus where a < b)."""
+    x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    ok = np.isfinite(x) & np.isfinite(y)
+    x, y = x[ok], y[ok]
+    nan = float("nan")
+    if len(x) == 0:
+        return Comparison(Interval(nan, nan, nan, 0), nan, nan, 0, 0)
+    d = x - y
+    diff = bootstrap_ci(d)
+    nz = d[d != 0]
+    if len(nz) == 0:
+        return Comparison(diff, 1.0, 0.0, len(x), len(y))
+    ranks = sps.rankdata(np.abs(nz))
+    effect = float((ranks[nz > 0].sum() - ranks[nz < 0].sum()) / ranks.sum())
+    p = float(sps.wilcoxon(x, y, zero_method="wilcox").pvalue)
+    return Comparison(diff, p, effect, len(x), len(y))
+
+
+@dataclass(frozen=True)
+class Trend:
+    rho: float  # mean Spearman correlation of value with the ordered condition, within blocks
+    p: float  # Page's L test (one-sided: values rise with the order)
+    n_blocks: int
+
+    def to_json(self) -> dict:
+        return {
+            "rho": None if not np.isfinite(self.rho) else round(float(self.rho), 4),
+            "p": None if not np.isfinite(self.p) else float(self.p),
+            "n_blocks": self.n_blocks,
+        }
+
+
+def trend(blocks) -> Trend:
+    """Do values rise with an ordered condition?  ``blocks``: (n_blocks, k) values, a row per block
+    (the same env seeded alike in every condition), columns in the hypothesized increasing order.
+    Page's L test for an ordered alternative, and the mean within-block Spearman rho as its effect."""
+    m = np.asarray(blocks, dtype=float)
+    m = m[np.isfinite(m).all(axis=1)]
+    n, k = m.shape if m.ndim == 2 else (0, 0)
+    if n == 0 or k < 3:
+        return Trend(float("nan"), float("nan"), n)
+    order = np.arange(k, dtype=float)
+    rhos = [sps.spearmanr(order, row).statistic if np.ptp(row) > 0 else 0.0 for row in m]
+    p = float(sps.page_trend_test(m).pvalue) if n >= 2 else float("nan")
+    return Trend(float(np.mean(rhos)), p, n)

@@ -1,0 +1,140 @@
+"""The report's statistics, baselines, claims and cache, on numbers with known answers (no simulation)."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orca_lerobot.eval import cache, claims, reconstruction, runner
+from orca_lerobot.eval.stats import compare_paired, trend
+from orca_lerobot.protocol import EvalProtocol
+
+
+# ---------------------------------------------------------------------------------------------- statistics
+def test_paired_comparison_sees_a_small_consistent_shift_and_not_noise():
+    rng = np.random.default_rng(0)
+    b = rng.normal(15.0, 4.0, 40)
+    c = compare_paired(b - 1.0 + rng.normal(0, 0.2, 40), b)  # every pair 1 mm lower
+    assert c.p < 1e-6 and c.effect < -0.95 and c.diff.hi < 0
+    c0 = compare_paired(b + rng.normal(0, 0.2, 40), b)
+    assert c0.p > 0.01 and abs(c0.effect) < 0.5
+    same = compare_paired(b, b)
+    assert same.p == 1.0 and same.effect == 0.0
+
+
+def test_trend_test_rises_only_for_an_ordered_increase():
+    rng = np.random.default_rng(1)
+    rising = np.arange(4)[None, :] * 0.5 + rng.normal(0, 0.1, (8, 4))  # 8 envs x 4 cube sizes
+    t = trend(rising)
+    assert t.rho > 0.9 and t.p < 1e-3 and t.n_blocks == 8
+    assert trend(rising[:, ::-1]).rho < -0.9  # the reverse order: a negative effect
+    assert trend(rising[:, ::-1]).p > 0.5  # Page's test is one-sided (rising)
+    flat = rng.normal(0, 1, (8, 4))
+    assert trend(flat).p > 0.01
+
+
+# ---------------------------------------------------------------------------------------------- baselines
+def test_the_constant_mean_baseline_scores_the_spread_of_the_truth():
+    rng = np.random.default_rng(2)
+    truth = np.array([0.0, 0.0, 0.1]) + rng.normal(0, 0.004, (200, 6, 3))  # 4 mm per axis about a point
+    const = reconstruction.constant_mean(truth)
+    assert const.shape == truth.shape and np.allclose(const[0, 0], truth.reshape(-1, 3).mean(0))
+    total = reconstruction.position_rmse_mm(const, truth)["total"]
+    expected = np.sqrt(np.mean(np.sum((truth - truth.reshape(-1, 3).mean(0)) ** 2, -1), 0)) * 1000
+    np.testing.assert_allclose(total, expected)
+    assert 6.0 < total.mean() < 8.0  # sqrt(3) x 4 mm: an RMSE a model must beat to carry information
+
+
+def test_last_known_holds_the_placement_and_updates_on_a_replacement():
+    truth = np.zeros((6, 1, 3))
+    truth[:, 0, 0] = [0.0, 0.001, 0.002, 0.003, 0.050, 0.051]  # drifts 1 mm a step, then re-placed (+47 mm)
+    held = reconstruction.last_known(truth)
+    np.testing.assert_allclose(held[:4, 0, 0], 0.0)
+    np.testing.assert_allclose(held[4:, 0, 0], 0.050)
+
+
+# ---------------------------------------------------------------------------------------------- claims 4 and 6
+def _recon(tr: float, lstm: float, mlp: float, n: int = 32) -> dict:
+    rng = np.random.default_rng(3)
+    base = rng.normal(0, 1, n)
+    per = {"Transformer": tr, "LSTM": lstm, "MLP": mlp, "constant mean": 20.0, "last known": 18.0}
+    return {"object_total_mm": {k: (v + base + rng.normal(0, 0.1, n)).tolist() for k, v in per.items()}}
+
+
+def test_claim_4_agrees_when_the_paper_order_holds_and_disagrees_when_it_flips():
+    rows = claims.finalize(claims.reconstruction_rows({"nominal": _recon(13.7, 15.6, 17.9), "pushes": None}))
+    assert [r["claim"] for r in rows] == [4, 4, 4, 4] and all(r["verdict"] == "agrees" for r in rows)
+    assert rows[0]["cells"] == ["sim:nominal"] and rows[0]["effect_r"] > 0.9
+    flipped = claims.finalize(claims.reconstruction_rows({"nominal": _recon(17.9, 15.6, 13.7)}))
+    by = {(r["better"], r["worse"]): r["verdict"] for r in flipped}
+    assert by[("Transformer", "LSTM")] == "disagrees" and by[("LSTM", "MLP")] == "disagrees"
+    assert by[("Transformer", "constant mean")] == "agrees"
+
+
+def test_claim_6_is_a_trend_test_over_the_cube_sizes():
+    rng = np.random.default_rng(4)
+    conds = ("no cube", "45 mm", "55 mm", "65 mm")
+
+    def study(slope: float) -> dict:
+        per = {c: (2.0 + slope * i + rng.normal(0, 0.05, 8)).tolist() for i, c in enumerate(conds)}
+        return {"per_env_deviation_deg": {"joint sensor": per}}
+
+    (row,) = claims.finalize(claims.tracking_rows(study(0.5)))
+    assert row["claim"] == 6 and row["verdict"] == "agrees" and row["effect_r"] > 0.9
+    assert row["better"] == "65 mm" and row["worse"] == "no cube"
+    (flat,) = claims.finalize(claims.tracking_rows(study(0.0)))
+    assert flat["verdict"] == "inconclusive"
+    assert claims.tracking_rows(None) == []
+
+
+def test_bonferroni_spans_every_row_of_the_table():
+    extra = claims.reconstruction_rows({"nominal": _recon(13.7, 15.6, 17.9)})
+    rows = claims.finalize(extra)
+    for r in rows:
+        assert r["p_bonferroni"] == pytest.approx(min(1.0, r["p"] * len(rows)))
+
+
+# ---------------------------------------------------------------------------------------------- cache by name
+def _fake_policy(root: Path, name: str) -> Path:
+    folder = root / name
+    folder.mkdir(parents=True)
+    (folder / "config.json").write_text(json.dumps({"type": "pt"}))
+    (folder / "model.safetensors").write_bytes(b"weights of " + name.encode())
+    return folder
+
+
+def test_a_record_is_found_by_name_after_its_weights_leave_the_tree(tmp_path):
+    folder = _fake_policy(tmp_path / "outputs" / "students", "pt_motor_w3")
+    p = EvalProtocol(trials=4, seconds=2.0, condition="pushes")
+    cache.store(folder, p, {"per_trial": {"rpm": [1.0, 2.0, 3.0, 4.0]}}, tmp_path / "evals")
+    # another cell of the same policy is not confused with it
+    cache.store(folder, EvalProtocol(trials=8, seconds=2.0, condition="pushes"), {"per_trial": {}}, tmp_path / "evals")
+    for f in folder.iterdir():
+        f.unlink()
+    folder.rmdir()
+    cell = runner.Cell("pt_motor_w3", None, p)
+    rec = runner.lookup(cell, tmp_path / "evals")
+    assert rec["per_trial"]["rpm"] == [1.0, 2.0, 3.0, 4.0] and rec["stale"] is False
+    assert runner.cell_cost_s(cell) == 0.0  # never evaluated: weights absent
+    assert cache.find_by_name("pt_motor_w3", EvalProtocol(trials=4, seconds=2.0), tmp_path / "evals") is None
+
+
+def test_a_record_made_by_other_code_is_marked_stale(tmp_path, monkeypatch):
+    folder = _fake_policy(tmp_path, "pt_motor_mlp")
+    p = EvalProtocol(trials=4, seconds=2.0)
+    cache.store(folder, p, {"per_trial": {"rpm": [1.0]}}, tmp_path / "evals")
+    monkeypatch.setattr(cache, "code_fingerprint", lambda: "changed-code")
+    assert cache.load(folder, p, tmp_path / "evals") is None  # with weights: re-evaluated
+    assert cache.find_by_name("pt_motor_mlp", p, tmp_path / "evals")["stale"] is True  # without: flagged
+
+
+def test_the_runner_evaluates_nothing_the_cache_holds(tmp_path):
+    folder = _fake_policy(tmp_path, "pt_joint")
+    p = EvalProtocol(trials=4, seconds=2.0)
+    cache.store(folder, p, {"per_trial": {"rpm": [5.0]}}, tmp_path / "evals")
+    logs: list[str] = []
+    out = runner.run([runner.Cell("pt_joint", str(folder), p)] * 2, cache_dir=tmp_path / "evals", log=logs.append)
+    assert out["evaluated"] == 0 and list(out["cells"].values())[0]["per_trial"]["rpm"] == [5.0]
+    assert "1 cells (1 cached, 0 to evaluate" in logs[0]
+    assert runner.cell_cost_s(runner.Cell("x", str(folder), EvalProtocol())) == runner.CELL_COST_S["pt"]

@@ -30,7 +30,9 @@ bench: setup
 	$(PY) scripts/bench_sim.py --out reports/bench_sim.json
 	$(PY) scripts/bench_pt.py --out reports/bench_pt.json
 
-# The paper's tables, reconstruction and tracking studies, ours beside the paper's: reports/README.md.
+# The paper's tables at the protocol (32 x 60 s per cell, 95% intervals), the claims as tests, the
+# robustness grid, the proxy, the reconstruction and tracking studies: reports/README.md. Cells run on
+# every core and through the cache (reports/evals/): a rerun evaluates only what changed.
 report: setup
 	$(PY) scripts/make_report.py --mode full
 
@@ -38,7 +40,9 @@ report: setup
 report-quick: setup
 	$(PY) scripts/make_report.py --mode quick
 
-# Every PT student of the report (train-pt, CPU budget), shipped to policies/<name> with its card.
+# Every PT student of the report (train-pt, CPU budget) with its card: pt_joint and pt_motor to
+# policies/<name>, the ablations to outputs/students/<name> (out of git; the report reads their
+# committed records under reports/evals/<name>/ when the weights are not here).
 students: setup
 	$(PY) scripts/train_students.py --dataset-root outputs/datasets/orca_teacher_55mm --repo-id local/orca_teacher_55mm
 

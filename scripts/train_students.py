@@ -4,9 +4,12 @@ Each variant file is the single definition of a student of Tables I-III; this sc
 ``train-pt --config_path=configs/pt/<name>.yaml`` with the CPU budget of ``--budget``
 (``configs/pt/budgets/cpu.yaml``: steps, batch, lr, bf16, as flags on top of the file), one
 subprocess per (variant, seed), into ``outputs/train/<name>_s<seed>`` (its log beside it,
-``outputs/train/<name>_s<seed>.log``).  The seed-0 runs of the ``--ship`` names (PT-Joint and
-PT-Motor) are shipped to ``policies/<name>`` (``ship-policy``: the folder, its loss plot, the
-evaluation and its model card); every other run stays under ``outputs/`` (out of git).
+``outputs/train/<name>_s<seed>.log``).  The seed-0 run of every name is shipped (``ship-policy``:
+the folder, its loss plot, the evaluation and its model card): the ``--ship`` names (PT-Joint and
+PT-Motor, what the demo and the README's numbers need) to ``policies/<name>``, the ablations to
+``outputs/students/<name>`` (``--students``, out of git), where ``make report`` finds them; their
+evaluation records are committed under ``reports/evals/<name>/``, so the report reads them when the
+weights are not here. Other seeds stay in ``outputs/train/`` (the report's intervals use them).
 
 A shipped name (``policies/<name>/model.safetensors``) trained on the same dataset is not retrained
 unless ``--overwrite``; one trained on another dataset is refused (``--overwrite`` replaces it); a
@@ -71,6 +74,7 @@ def parse(argv: list[str] | None) -> tuple[argparse.Namespace, list[str]]:
     p.add_argument("--lr", type=float, help="default: the budget's policy.optimizer_lr")
     p.add_argument("--train-root", default="outputs/train", help="train-pt output folders: <train-root>/<name>_s<seed>")
     p.add_argument("--policies", default="policies", help="shipped folders: <policies>/<name>")
+    p.add_argument("--students", default="outputs/students", help="the ablations' folders: <students>/<name>")
     p.add_argument(
         "--ship", nargs="*", choices=PT_NAMES, default=list(SHIPPED), metavar="NAME", help="seed 0 of these ships"
     )
@@ -171,7 +175,13 @@ def shipped_dataset(shipped: Path) -> str | None:
 
 
 def ships(name: str, seed: int, args: argparse.Namespace) -> bool:
-    return seed == 0 and name in args.ship
+    """Seed 0 of every name ships (``destination``)."""
+    return seed == 0
+
+
+def destination(name: str, args: argparse.Namespace) -> Path:
+    """Where seed 0 of ``name`` ships: policies/ for the --ship names, the students folder otherwise."""
+    return Path(args.policies if name in args.ship else args.students) / name
 
 
 def plan(args: argparse.Namespace, extra: list[str]) -> dict[tuple[str, int], str]:
@@ -179,7 +189,7 @@ def plan(args: argparse.Namespace, extra: list[str]) -> dict[tuple[str, int], st
     todo, blocked = {}, []
     for name in args.names:
         for seed in args.seeds:
-            run, shipped = Path(args.train_root) / run_name(name, seed), Path(args.policies) / name
+            run, shipped = Path(args.train_root) / run_name(name, seed), destination(name, args)
             busy = run.exists() and any(run.iterdir())
             if ships(name, seed, args) and (shipped / "model.safetensors").exists() and not args.overwrite:
                 trained_on = shipped_dataset(shipped)
@@ -245,7 +255,7 @@ def summary_table(rows: dict[str, dict]) -> str:
 
 def dry_run(todo: dict[tuple[str, int], str], args: argparse.Namespace, extra: list[str]) -> int:
     for (name, seed), action in todo.items():
-        where = f" -> {Path(args.policies) / name}" if ships(name, seed, args) else ""
+        where = f" -> {destination(name, args)}" if ships(name, seed, args) else ""
         print(f"# {run_name(name, seed)}: {action}{where}  ({read_variant(CONFIG_DIR / f'{name}.yaml')})")
         if action == "train":
             print(shlex.join(train_command(name, seed, args, extra)))
@@ -267,7 +277,7 @@ def main(argv: list[str] | None = None) -> int:
     rows: dict[str, dict] = {}
     bar = tqdm(todo.items(), desc="students", unit="run")
     for (name, seed), action in bar:
-        run, shipped = Path(args.train_root) / run_name(name, seed), Path(args.policies) / name
+        run, shipped = Path(args.train_root) / run_name(name, seed), destination(name, args)
         try:
             if action == "train":
                 bar.set_postfix_str(f"{run.name}: training (log {log_path(run)})")
@@ -288,7 +298,7 @@ def main(argv: list[str] | None = None) -> int:
     bar.close()
     print(summary_table(rows))
     print(
-        f"runs: {args.train_root}/<name>_s<seed>; shipped: {', '.join(str(Path(args.policies) / n) for n in args.ship)}"
+        f"runs: {args.train_root}/<name>_s<seed>; shipped: {', '.join(str(destination(n, args)) for n in args.names)}"
     )
     return 1 if any(r["status"] == "failed" for r in rows.values()) else 0
 

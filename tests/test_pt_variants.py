@@ -87,7 +87,9 @@ def test_train_students_builds_every_command_from_the_variant_files(capsys):
     assert len(commands) == sum(a == "train" for a in todo.values())
     assert all(c[2:4] == ["orca_lerobot.cli", "train-pt"] for c in commands)
     shipped = [line for line in printed if line.startswith("#") and "-> " in line]
-    assert sorted(line.split(":")[0] for line in shipped) == ["# pt_joint_s0", "# pt_motor_s0"]
+    assert sorted(line.split(":")[0] for line in shipped) == sorted(f"# {n}_s0" for n in PAPER_VARIANTS)
+    to_policies = [line.split(":")[0] for line in shipped if "-> policies/" in line]
+    assert sorted(to_policies) == ["# pt_joint_s0", "# pt_motor_s0"]  # the ablations: outputs/students/
 
 
 def test_train_students_dry_run_touches_nothing(tmp_path):
@@ -137,3 +139,12 @@ def test_a_policy_shipped_from_another_dataset_is_not_silently_kept(tmp_path):
         mod.plan(args, extra)
     args, extra = mod.parse([*base, "--dataset-root", "outputs/distill/pt_joint/datasets/aggregate2", "--overwrite"])
     assert mod.plan(args, extra) == {("pt_joint", 0): "train"}
+
+
+def test_ablations_ship_to_the_students_folder_and_table_i_students_to_policies(tmp_path):
+    mod = _script()
+    args, _ = mod.parse(["--policies", str(tmp_path / "p"), "--students", str(tmp_path / "s")])
+    assert mod.destination("pt_joint", args) == tmp_path / "p" / "pt_joint"
+    assert mod.destination("pt_motor_lstm", args) == tmp_path / "s" / "pt_motor_lstm"
+    assert mod.parse([])[0].students == "outputs/students"
+    assert mod.ships("pt_motor_w3", 0, args) and not mod.ships("pt_joint", 1, args)

@@ -33,19 +33,19 @@ def random_frame(b=2):
 
 def test_paper_architecture_and_token_count():
     p = make()
-    assert p.config.n_obs_steps == 10 and p.tokenizer.pos.shape == (12, 256)  # T + 2 tokens
-    enc = p.encoder
+    assert p.config.n_obs_steps == 10 and p.model.tokenizer.pos.shape == (12, 256)  # T + 2 tokens
+    enc = p.model.encoder
     assert len(enc.layers) == 3 and enc.layers[0].n_heads == 4
     assert enc.layers[0].ff[0].out_features == 1024
-    assert set(p.heads) == {"action", "object_pos", "joint_pos", "joint_vel"}
-    assert p.heads["object_pos"].out_features == 3
+    assert set(p.model.heads) == {"action", "object_pos", "joint_pos", "joint_vel"}
+    assert p.model.heads["object_pos"].out_features == 3
 
 
 def test_encoder_layer_is_pytorchs_pre_norm_layer():
     """The hand-written attention computes what nn.TransformerEncoderLayer(norm_first=True) does,
     also when only the query positions are computed."""
     ref = torch.nn.TransformerEncoderLayer(256, 4, 1024, 0.0, "gelu", batch_first=True, norm_first=True).eval()
-    layer = make().encoder.layers[0]
+    layer = make().model.encoder.layers[0]
     with torch.no_grad():
         layer.qkv.weight.copy_(ref.self_attn.in_proj_weight)
         layer.qkv.bias.copy_(ref.self_attn.in_proj_bias)
@@ -83,7 +83,7 @@ def test_privileged_input_is_refused():
 
 def test_reconstruction_off_removes_its_heads_and_terms():
     p = make(reconstruction=False)
-    assert set(p.heads) == {"action"}
+    assert set(p.model.heads) == {"action"}
     batch = {k: v[:, None].repeat(1, 10, 1) for k, v in random_frame(4).items()}
     batch["action"] = torch.randn(4, 17)
     loss, logs = p.forward(batch)  # no privileged targets needed
@@ -123,12 +123,40 @@ def test_episode_start_is_padded_the_same_in_training_and_at_inference(tiny_data
 
 def test_save_load_round_trip_gives_identical_actions(tmp_path):
     p = make()
-    p.object_pos_mean.fill_(0.05)  # target statistics ship with the weights
+    p.model.object_pos_mean.fill_(0.05)  # target statistics ship with the weights
     p.save_pretrained(tmp_path)
     q = PTPolicy.from_pretrained(tmp_path).eval()
-    assert q.object_pos_mean[0] == pytest.approx(0.05)
+    assert q.model.object_pos_mean[0] == pytest.approx(0.05)
     f = random_frame(3)
     assert torch.equal(p.select_action(f), q.select_action(f))
+
+
+def test_weights_saved_before_the_network_was_its_own_module_load_unchanged(tmp_path):
+    """The shipped folders' model.safetensors name parameters without ``model.`` (PTPolicy held the
+    layers itself); they load into PTPolicy.model and act the same."""
+    from safetensors.torch import load_file, save_file
+
+    p = make()
+    p.model.object_pos_mean.fill_(0.05)
+    p.save_pretrained(tmp_path)
+    new = load_file(tmp_path / "model.safetensors")
+    assert new and all(k.startswith("model.") for k in new)
+    save_file({k.removeprefix("model."): v for k, v in new.items()}, tmp_path / "model.safetensors")
+    q = PTPolicy.from_pretrained(tmp_path).eval()
+    assert all(torch.equal(v, q.state_dict()[k]) for k, v in p.state_dict().items())
+    f = random_frame(3)
+    assert torch.equal(p.select_action(f), q.select_action(f))
+
+
+def test_the_network_is_a_plain_module_that_traces():
+    """PT is called on positional tensors, ACT-style: a trace of it is the policy's network."""
+    p = make(n_obs_steps=3)
+    window = {k: torch.randn(2, 3, f.shape[0]) for k, f in student_inputs("joint").items()}
+    inputs = p._inputs(window)
+    traced = torch.jit.trace(p.model, inputs)
+    for got, want in zip(traced(*inputs), p.model(*inputs), strict=True):
+        assert torch.allclose(got, want, atol=1e-6)
+    assert [h.out_features for h in p.model.heads.values()] == [17, 3, 17, 17]  # the joint table's sizes
 
 
 def _losses(text: str) -> list[float]:
@@ -223,7 +251,7 @@ def test_optimized_inference_gives_the_eager_networks_actions(encoder):
     with torch.no_grad():
         eager = p._encode(window)
     assert torch.allclose(fast[:, 0], eager["action"], atol=1e-5)
-    assert torch.allclose(recon["object_pos"], p._denormalize_target("object_pos", eager["object_pos"]), atol=1e-5)
+    assert torch.allclose(recon["object_pos"], p.model.denormalize_target("object_pos", eager["object_pos"]), atol=1e-5)
     with torch.no_grad():  # new weights are seen: loading clears the traces
         p.load_state_dict({k: v + 0.01 for k, v in p.state_dict().items()})
     assert not torch.allclose(p.predict_action_chunk(window), fast)

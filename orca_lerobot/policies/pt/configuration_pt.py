@@ -13,10 +13,15 @@ from dataclasses import dataclass, field
 
 from lerobot.configs import FeatureType, NormalizationMode, PolicyFeature, PreTrainedConfig
 from lerobot.optim import AdamWConfig
+from lerobot.utils.constants import ACTION, OBS_PREFIX
 
-from orca_lerobot import schema
+from orca_lerobot import hand, schema
 
 ENCODERS = ("transformer", "mlp", "lstm")
+# The context and command inputs (the schema's keys; the joint history's come from SENSOR_SOURCES).
+PREV_ACTION = OBS_PREFIX + "prev_action"
+PREV_COMMAND = OBS_PREFIX + "prev_command"
+GOAL = OBS_PREFIX + "goal"
 RECON_TARGETS = {
     "object_pos": schema.PRIVILEGED_PREFIX + "object_pos",
     "joint_pos": schema.PRIVILEGED_PREFIX + "joint_pos",
@@ -31,7 +36,7 @@ def _state(dim: int) -> PolicyFeature:
 def student_inputs(sensor_source: str) -> dict[str, PolicyFeature]:
     """What the real hand gives the student: joint history, action context, command."""
     pos, vel = schema.SENSOR_SOURCES[sensor_source]
-    keys = (pos, vel, "observation.prev_action", "observation.prev_command", "observation.goal")
+    keys = (pos, vel, PREV_ACTION, PREV_COMMAND, GOAL)
     return {k: _state(schema.REAL_FEATURES[k]["shape"][0]) for k in keys}
 
 
@@ -93,8 +98,13 @@ class PTConfig(PreTrainedConfig):
                 f"PT with sensor_source={self.sensor_source!r} takes exactly {sorted(expected)} as inputs, "
                 f"got {sorted(self.input_features)}"
             )
-        if "action" not in self.output_features:
-            raise ValueError("PT needs an 'action' output feature (the 17 joint targets)")
+        if ACTION not in self.output_features:
+            raise ValueError(f"PT needs an '{ACTION}' output feature (the {hand.NUM_JOINTS} joint targets)")
+        if tuple(self.output_features[ACTION].shape) != (hand.NUM_JOINTS,):
+            raise ValueError(
+                f"PT's '{ACTION}' is one target per joint of the hand, shape ({hand.NUM_JOINTS},); "
+                f"got {tuple(self.output_features[ACTION].shape)}"
+            )
 
     @property
     def history_keys(self) -> tuple[str, str]:

@@ -9,7 +9,10 @@ same tokens; the LSTM runs over them; both feed every head from one latent.
 
 Training loss: L_BC + lambda_p L_obj + lambda_q L_q + lambda_v L_v, each a mean squared error on
 normalized quantities (the action by LeRobot's processor, the reconstruction targets by the
-dataset statistics the policy keeps as buffers).
+dataset statistics the network keeps as buffers).
+
+The shape is LeRobot's ACT: the network ``PT`` is a plain ``nn.Module`` over positional tensors
+(it traces and exports), and ``PTPolicy`` holds it as ``self.model`` and adds LeRobot's contract.
 """
 
 from __future__ import annotations
@@ -20,13 +23,16 @@ from collections import deque
 
 import torch
 from lerobot.policies.pretrained import PreTrainedPolicy
-from lerobot.policies.utils import populate_queues
+from lerobot.policies.utils import log_model_loading_keys, populate_queues
+from lerobot.utils.constants import ACTION
+from lerobot.utils.device_utils import resolve_safetensors_device
+from safetensors.torch import load_file
 from torch import Tensor, nn
 
-from orca_lerobot.policies.pt.configuration_pt import RECON_TARGETS, PTConfig
+from orca_lerobot import hand, schema
+from orca_lerobot.policies.pt.configuration_pt import GOAL, PREV_ACTION, PREV_COMMAND, RECON_TARGETS, PTConfig
 
-ACTION = "action"
-HEADS = ("action", "object_pos", "joint_pos", "joint_vel")
+HEADS = (ACTION, *RECON_TARGETS)  # the action, then the reconstructions (one [CLS] query each)
 
 
 def sinusoidal_embedding(length: int, dim: int) -> Tensor:
@@ -139,37 +145,31 @@ def transformer_parameter_count(cfg: PTConfig, n_queries: int) -> int:
     return sum(p.numel() for p in TransformerEncoder(cfg, n_queries).parameters())
 
 
-class _Heads(nn.Module):
-    """The policy's network as a function of positional tensors, for tracing."""
+def head_sizes() -> dict[str, int]:
+    """Each head's width, from the joint table (the action and the clean joint state: one per
+    joint) and the schema (the cube position)."""
+    recon = {name: schema.PRIVILEGED_FEATURES[key]["shape"][0] for name, key in RECON_TARGETS.items()}
+    return {ACTION: hand.NUM_JOINTS, **recon}
 
-    def __init__(self, policy: PTPolicy, keys: list[str]):
+
+class PT(nn.Module):
+    """The network, a plain module over positional tensors (it traces and exports): the joint
+    history windows (B, T, 17) and the last frame's previous action, previous command (B, 17) and
+    goal (B, 6), all normalized -> one output per head in ``head_names`` order, the action and the
+    reconstructions in normalized units. ``PTPolicy`` adds LeRobot's contract around it, as
+    ``ACTPolicy`` does around ``ACT``."""
+
+    def __init__(self, config: PTConfig, dataset_stats: dict | None = None):
         super().__init__()
-        self.policy, self.keys = policy, keys
-
-    def forward(self, *inputs: Tensor) -> tuple[Tensor, ...]:
-        out = self.policy._encode(dict(zip(self.keys, inputs, strict=True)))
-        return tuple(out[h] for h in self.policy.head_names)
-
-
-class PTPolicy(PreTrainedPolicy):
-    config_class = PTConfig
-    name = "pt"
-
-    def __init__(self, config: PTConfig, dataset_stats: dict | None = None, **kwargs):
-        super().__init__(config)
-        config.validate_features()
-        self.config = config
         pos_key, vel_key = config.history_keys
         feats = config.input_features
-        self.keys = {"pos": pos_key, "vel": vel_key}
         dims = {
             "history": feats[pos_key].shape[0] + feats[vel_key].shape[0],
-            "context": feats["observation.prev_action"].shape[0] + feats["observation.prev_command"].shape[0],
-            "command": feats["observation.goal"].shape[0],
+            "context": feats[PREV_ACTION].shape[0] + feats[PREV_COMMAND].shape[0],
+            "command": feats[GOAL].shape[0],
         }
-        action_dim = config.output_features[ACTION].shape[0]
-        self.heads_out = {"action": action_dim, "object_pos": 3, "joint_pos": action_dim, "joint_vel": action_dim}
-        self.head_names = HEADS if config.reconstruction else ("action",)
+        self.head_names = HEADS if config.reconstruction else (ACTION,)
+        sizes = head_sizes()
         self.tokenizer = Tokenizer(config, dims)
         n_tokens = config.n_obs_steps + 2
         if config.encoder == "transformer":
@@ -178,17 +178,13 @@ class PTPolicy(PreTrainedPolicy):
             self.encoder = MLPEncoder(config, n_tokens, transformer_parameter_count(config, len(self.head_names)))
         else:
             self.encoder = LSTMEncoder(config)
-        self.heads = nn.ModuleDict({h: nn.Linear(config.dim_model, self.heads_out[h]) for h in self.head_names})
-        self._init_target_stats(dataset_stats)
-        self.last_reconstruction: dict[str, Tensor] = {}
-        self._traced = {}
-        self.reset()
+        self.heads = nn.ModuleDict({h: nn.Linear(config.dim_model, sizes[h]) for h in self.head_names})
+        self._init_target_stats(dataset_stats, sizes)
 
-    # ------------------------------------------------------------------ normalization of targets
-    def _init_target_stats(self, stats: dict | None) -> None:
+    def _init_target_stats(self, stats: dict | None, sizes: dict[str, int]) -> None:
         """Mean/std of the reconstruction targets, kept as buffers so that they ship with the weights."""
         for name, key in RECON_TARGETS.items():
-            dim = self.heads_out[name]
+            dim = sizes[name]
             mean, std = torch.zeros(dim), torch.ones(dim)
             if stats is not None and key in stats:
                 mean = torch.as_tensor(stats[key]["mean"], dtype=torch.float32).reshape(dim)
@@ -196,11 +192,59 @@ class PTPolicy(PreTrainedPolicy):
             self.register_buffer(f"{name}_mean", mean)
             self.register_buffer(f"{name}_std", std)
 
-    def _normalize_target(self, name: str, x: Tensor) -> Tensor:
+    def normalize_target(self, name: str, x: Tensor) -> Tensor:
         return (x - getattr(self, f"{name}_mean")) / getattr(self, f"{name}_std")
 
-    def _denormalize_target(self, name: str, x: Tensor) -> Tensor:
+    def denormalize_target(self, name: str, x: Tensor) -> Tensor:
         return x * getattr(self, f"{name}_std") + getattr(self, f"{name}_mean")
+
+    def forward(
+        self, joint_pos: Tensor, joint_vel: Tensor, prev_action: Tensor, prev_command: Tensor, goal: Tensor
+    ) -> tuple[Tensor, ...]:
+        history = torch.cat([joint_pos, joint_vel], -1)
+        context = torch.cat([prev_action, prev_command], -1)
+        tokens = self.tokenizer(history, context, goal)
+        latent = self.encoder(tokens)  # (B, n_queries or 1, D)
+        return tuple(self.heads[h](latent[:, min(i, latent.shape[1] - 1)]) for i, h in enumerate(self.head_names))
+
+
+def upgrade_state_dict(state: dict[str, Tensor]) -> dict[str, Tensor]:
+    """Weights saved before the network was its own module (``tokenizer.*``, ``encoder.*``,
+    ``heads.*`` and the target statistics at the policy's top level) under today's ``model.``."""
+    if any(k.startswith("model.") for k in state):
+        return state
+    return {f"model.{k}": v for k, v in state.items()}
+
+
+class PTPolicy(PreTrainedPolicy):
+    """LeRobot's contract around :class:`PT`: batches as dicts of normalized features, the
+    observation window at inference, the losses, the reconstructions in physical units."""
+
+    config_class = PTConfig
+    name = "pt"
+
+    def __init__(self, config: PTConfig, dataset_stats: dict | None = None, **kwargs):
+        super().__init__(config)
+        config.validate_features()
+        self.config = config
+        self.model = PT(config, dataset_stats)
+        self.last_reconstruction: dict[str, Tensor] = {}
+        self._traced: dict[tuple, torch.jit.ScriptModule] = {}
+        self.reset()
+
+    @classmethod
+    def _load_as_safetensor(cls, model: PTPolicy, model_file: str, map_location: str, strict: bool) -> PTPolicy:
+        """LeRobot's loading, with the shipped policies' older parameter names mapped to today's."""
+        from safetensors import safe_open
+
+        with safe_open(model_file, framework="pt") as f:
+            current = any(k.startswith("model.") for k in f.keys())
+        if current:
+            return super()._load_as_safetensor(model, model_file, map_location, strict)
+        state = upgrade_state_dict(load_file(model_file, device=resolve_safetensors_device(map_location)))
+        missing, unexpected = model.load_state_dict(state, strict=strict)
+        log_model_loading_keys(missing, unexpected)
+        return model
 
     # ------------------------------------------------------------------ LeRobot policy API
     def get_optim_params(self) -> dict:
@@ -210,20 +254,22 @@ class PTPolicy(PreTrainedPolicy):
         """Clear the observation window: the next frame fills it, as the dataset pads an episode's start."""
         self._queues = {k: deque(maxlen=self.config.n_obs_steps) for k in self.config.input_features}
 
+    def _inputs(self, batch: dict[str, Tensor]) -> tuple[Tensor, ...]:
+        """:class:`PT`'s inputs from a batch: the history keys' windows (B, T, d), the last frame
+        of the others (given as (B, T, d) or (B, d))."""
+        pos_key, vel_key = self.config.history_keys
+        last = [batch[k][:, -1] if batch[k].dim() == 3 else batch[k] for k in (PREV_ACTION, PREV_COMMAND, GOAL)]
+        return (batch[pos_key], batch[vel_key], *last)
+
     def _encode(self, batch: dict[str, Tensor]) -> dict[str, Tensor]:
-        """Windows (B, T, d) of the history keys and (B, T, d) or (B, d) of the rest -> head outputs."""
-        history = torch.cat([batch[self.keys["pos"]], batch[self.keys["vel"]]], -1)
-        last = {k: (v[:, -1] if v.dim() == 3 else v) for k, v in batch.items() if k in self.config.input_features}
-        context = torch.cat([last["observation.prev_action"], last["observation.prev_command"]], -1)
-        tokens = self.tokenizer(history, context, last["observation.goal"])
-        latent = self.encoder(tokens)  # (B, n_queries or 1, D)
-        return {h: self.heads[h](latent[:, min(i, latent.shape[1] - 1)]) for i, h in enumerate(self.head_names)}
+        """Head outputs by name (normalized) for a batch of windows."""
+        return dict(zip(self.model.head_names, self.model(*self._inputs(batch)), strict=True))
 
     def forward(self, batch: dict[str, Tensor]) -> tuple[Tensor, dict]:
         out = self._encode(batch)
         target = batch[ACTION]
         target = target[:, 0] if target.dim() == 3 else target
-        bc = nn.functional.mse_loss(out["action"], target)
+        bc = nn.functional.mse_loss(out[ACTION], target)
         loss, logs = bc, {"loss_bc": bc.item()}
         if self.config.reconstruction:
             weights = {
@@ -236,41 +282,39 @@ class PTPolicy(PreTrainedPolicy):
                     raise KeyError(f"reconstruction needs '{key}' in the training data (a simulated dataset)")
                 t = batch[key]
                 t = t[:, -1] if t.dim() == 3 else t
-                term = nn.functional.mse_loss(out[name], self._normalize_target(name, t))
+                term = nn.functional.mse_loss(out[name], self.model.normalize_target(name, t))
                 loss = loss + weights[name] * term
                 logs[f"loss_{name}"] = term.item()
         return loss, logs
 
     def train(self, mode: bool = True) -> PTPolicy:
-        self._traced: dict[tuple, torch.jit.ScriptModule] = {}  # weights may change: trace again
+        self._traced = {}  # weights may change: trace again
         return super().train(mode)
 
-    def load_state_dict(self, *args, **kwargs):
+    def load_state_dict(self, state_dict, *args, **kwargs):
         self._traced = {}
-        return super().load_state_dict(*args, **kwargs)
+        return super().load_state_dict(state_dict, *args, **kwargs)
 
     def _encode_optimized(self, batch: dict[str, Tensor]) -> dict[str, Tensor]:
-        """``_encode`` through a TorchScript trace frozen for inference, one per input shape set."""
-        keys = [k for k in self.config.input_features if k in batch]
-        inputs = tuple(batch[k].float() for k in keys)
+        """The network through a TorchScript trace frozen for inference, one per input shape set."""
+        inputs = tuple(x.float() for x in self._inputs(batch))
         shapes = tuple(tuple(x.shape) for x in inputs)
         if shapes not in self._traced:
-            module = _Heads(self, keys).eval()
             with torch.jit.optimized_execution(True), warnings.catch_warnings():
                 warnings.simplefilter("ignore", torch.jit.TracerWarning)
-                self._traced[shapes] = torch.jit.optimize_for_inference(torch.jit.trace(module, inputs))
-        return dict(zip(self.head_names, self._traced[shapes](*inputs), strict=True))
+                self._traced[shapes] = torch.jit.optimize_for_inference(torch.jit.trace(self.model, inputs))
+        return dict(zip(self.model.head_names, self._traced[shapes](*inputs), strict=True))
 
     @torch.no_grad()
     def predict_action_chunk(self, batch: dict[str, Tensor], **kwargs) -> Tensor:
         fast = self.config.optimized_inference and not self.training and not torch.is_autocast_enabled("cpu")
         out = self._encode_optimized(batch) if fast else self._encode(batch)
         self.last_reconstruction = {
-            name: self._denormalize_target(name, out[name]).float() for name in RECON_TARGETS if name in out
+            name: self.model.denormalize_target(name, out[name]).float() for name in RECON_TARGETS if name in out
         }
         # float32 whatever the autocast: lerobot-eval runs use_amp policies under torch.autocast and
         # calls .numpy() on the action, which has no bfloat16
-        return out["action"][:, None].float()
+        return out[ACTION][:, None].float()
 
     @torch.no_grad()
     def select_action(self, batch: dict[str, Tensor], **kwargs) -> Tensor:

@@ -137,7 +137,31 @@ def plot(results: dict[str, dict], curve: Path, png: Path) -> None:
     plt.close(fig)
 
 
-def report(cfg: DemoConfig, data: dict, origin: str, results: dict, seconds: dict) -> Path:
+def pictures(cfg: DemoConfig, student: Path) -> dict:
+    """PT-Joint turning the cube, rendered offscreen in the training world and the reality proxy
+    (a filmstrip PNG and a GIF each); {"error": why} where no OpenGL backend works."""
+    from orca_lerobot.eval.filmstrip import pictures as render
+
+    return render(str(student), str(cfg.out), seconds=min(12.0, cfg.trial_seconds))
+
+
+def pictures_lines(pics: dict) -> list[str]:
+    if "error" in pics:
+        return [f"No picture: no OpenGL backend for offscreen rendering ({pics['error']}).", ""]
+    lines = []
+    for world, what in (("sim", "training world"), ("proxy", "reality proxy")):
+        if world in pics:
+            f = pics[world]
+            lines += [
+                f"**PT-Joint, {what}** ({f['frames']} frames over {f['seconds']:g} s; [GIF]({Path(f['gif']).name})):",
+                "",
+                f"![PT-Joint, {what}]({Path(f['png']).name})",
+                "",
+            ]
+    return lines
+
+
+def report(cfg: DemoConfig, data: dict, origin: str, results: dict, seconds: dict, pics: dict | None = None) -> Path:
     from orca_lerobot.rollout.trials import mean_pm_std
 
     def cell(r: dict | None, k: str) -> str:
@@ -157,7 +181,13 @@ def report(cfg: DemoConfig, data: dict, origin: str, results: dict, seconds: dic
     ]
     for name, r in results.items():
         lines.append(f"| {name} | {cell(r, 'rpm')} | {cell(r, 'ra')} | {cell(r, 'dfsr')} | {cell(r, 'dc')} |")
-    lines += ["", "![demo](demo.png)", "", "Wall time: " + ", ".join(f"{k} {v:.0f} s" for k, v in seconds.items())]
+    lines += [
+        "",
+        "![demo](demo.png)",
+        "",
+        *pictures_lines(pics or {}),
+        "Wall time: " + ", ".join(f"{k} {v:.0f} s" for k, v in seconds.items()),
+    ]
     path = cfg.out / "report.md"
     path.write_text("\n".join(lines) + "\n")
     return path
@@ -179,7 +209,10 @@ def run(cfg: DemoConfig) -> Path:
 
     (cfg.out / "results.json").write_text(json.dumps(strict_json(results), indent=2, allow_nan=False) + "\n")
     plot(results, cfg.out / "pt_joint" / "loss_curve.csv", cfg.out / "demo.png")
-    path = report(cfg, data, origin, results, seconds)
+    t = time.perf_counter()
+    pics = pictures(cfg, student)
+    seconds["pictures"] = time.perf_counter() - t
+    path = report(cfg, data, origin, results, seconds, pics)
     print(f"\ndataset: {data['root']}\npolicy:  {student}\nreport:  {path}\n")
     print("next, with LeRobot's own commands:")
     print(

@@ -20,7 +20,8 @@ from orca_lerobot.eval.stats import fmt_ci
 from orca_lerobot.eval.tables import TABLE_I_ROWS, policy_folders
 from orca_lerobot.protocol import PROTOCOL
 
-CELLS = {"sim 55 mm": ("sim", 55.0), "sim 65 mm": ("sim", 65.0), "proxy 55 mm": ("proxy", 55.0)}
+# (world, grid condition): the grid's cube_65 row, so these are the report's own cached cells
+CELLS = {"sim 55 mm": ("sim", "nominal"), "sim 65 mm": ("sim", "cube_65"), "proxy 55 mm": ("proxy", "nominal")}
 METRICS = (("rpm", 2), ("dfsr", 1), ("dc", 2))
 
 
@@ -41,8 +42,8 @@ def main() -> None:
         if not (folders[name] / "config.json").is_file():
             continue
         cells = {}
-        for cell, (world, cube) in CELLS.items():
-            cells[cell] = evaluate_cell(folders[name], dataclasses.replace(base, world=world, cube_size_mm=cube))[
+        for cell, (world, condition) in CELLS.items():
+            cells[cell] = evaluate_cell(folders[name], dataclasses.replace(base, world=world, condition=condition))[
                 "ci95"
             ]
         rows[name] = cells

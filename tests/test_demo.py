@@ -27,5 +27,13 @@ def test_demo_collects_trains_evaluates_and_reports(random_teacher, tmp_path, ca
     assert "| PT-Joint (this demo) |" in text and "| Teacher (privileged) |" in text
     assert "| Proprio-PPO | not shipped |" in text and "from scratch" in text
     assert (tmp_path / "demo" / "demo.png").stat().st_size > 1000
+    from orca_lerobot.eval.filmstrip import gl_available
+
+    if gl_available()[0]:  # the cube turning beside the table, both worlds
+        for world in ("sim", "proxy"):
+            assert (tmp_path / "demo" / f"filmstrip_{world}.png").stat().st_size > 1000
+            assert f"](filmstrip_{world}.png)" in text and f"(filmstrip_{world}.gif)" in text
+    else:
+        assert "No picture: no OpenGL backend" in text
     out = capsys.readouterr().out
     assert "dataset: " in out and "report:  " in out and "lerobot-train --policy.type=pt" in out

@@ -137,4 +137,5 @@ def test_the_runner_evaluates_nothing_the_cache_holds(tmp_path):
     out = runner.run([runner.Cell("pt_joint", str(folder), p)] * 2, cache_dir=tmp_path / "evals", log=logs.append)
     assert out["evaluated"] == 0 and list(out["cells"].values())[0]["per_trial"]["rpm"] == [5.0]
     assert "1 cells (1 cached, 0 to evaluate" in logs[0]
-    assert runner.cell_cost_s(runner.Cell("x", str(folder), EvalProtocol())) == runner.CELL_COST_S["pt"]
+    full = runner.cell_cost_s(runner.Cell("x", str(folder), EvalProtocol()))
+    assert full == runner.CELL_COST_S["pt"] + runner.CELL_OVERHEAD_S["pt"]

@@ -27,6 +27,7 @@ from orca_lerobot.protocol import EvalProtocol
 # Measured seconds of one core for a 32 x 60 s cell (scripts/make_report.py prints and README keeps the
 # estimate; a cell's record holds its own wall_s): PPO actors and PT students, on a loaded 2-core host.
 CELL_COST_S = {"ppo": 14.0, "pt": 28.0}
+CELL_OVERHEAD_S = {"ppo": 1.5, "pt": 3.0}  # loading the policy and building the batch, whatever the cell
 PROTOCOL_TRIAL_SECONDS = 32 * 60.0
 
 
@@ -56,7 +57,7 @@ def cell_cost_s(cell: Cell) -> float:
     if k == "record":
         return 0.0
     p = cell.protocol
-    return CELL_COST_S[k] * p.trials * p.seconds / PROTOCOL_TRIAL_SECONDS
+    return CELL_OVERHEAD_S[k] + CELL_COST_S[k] * p.trials * p.seconds / PROTOCOL_TRIAL_SECONDS
 
 
 def lookup(cell: Cell, cache_dir: Path) -> dict | None:

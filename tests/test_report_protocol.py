@@ -127,6 +127,9 @@ def test_a_record_made_by_other_code_is_marked_stale(tmp_path, monkeypatch):
     monkeypatch.setattr(cache, "code_fingerprint", lambda: "changed-code")
     assert cache.load(folder, p, tmp_path / "evals") is None  # with weights: re-evaluated
     assert cache.find_by_name("pt_motor_mlp", p, tmp_path / "evals")["stale"] is True  # without: flagged
+    assert cache.prune_stale(["someone_else"], tmp_path / "evals") == 0
+    assert cache.prune_stale(["pt_motor_mlp"], tmp_path / "evals") == 1
+    assert not list((tmp_path / "evals" / "pt_motor_mlp").glob("*.json"))
 
 
 def test_the_runner_evaluates_nothing_the_cache_holds(tmp_path):

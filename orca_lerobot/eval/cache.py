@@ -144,3 +144,16 @@ def store(
     tmp.write_text(json.dumps(record, indent=1, allow_nan=False) + "\n")
     os.replace(tmp, path)
     return record
+
+
+def prune_stale(names: list[str], cache_dir: Path = CACHE_DIR) -> int:
+    """Remove the records of these policies (their weights are here, so any cell they need is
+    re-evaluated) that other code made: they can never be served again. Returns how many."""
+    removed = 0
+    for name in names:
+        for path in (cache_dir / name).glob("*.json"):
+            rec = _read(path)
+            if rec is not None and rec.get("code_fingerprint") != code_fingerprint():
+                path.unlink()
+                removed += 1
+    return removed

@@ -55,20 +55,17 @@ PRIVILEGED_FEATURES: dict[str, dict] = {
     PRIVILEGED_PREFIX + "joint_vel": _vec(JOINTS),
 }
 
-# Simulation observation groups (CubeRotationBatch.observations) -> dataset keys.
-SIM_KEYS: dict[str, str] = {
-    "joint_pos": "observation.joint_pos",
-    "joint_vel": "observation.joint_vel",
-    "motor_pos": "observation.motor_pos",
-    "motor_vel": "observation.motor_vel",
-    "prev_action": "observation.prev_action",
-    "prev_command": "observation.prev_command",
-    "goal": "observation.goal",
-    "object_pos": PRIVILEGED_PREFIX + "object_pos",
-    "object_quat": PRIVILEGED_PREFIX + "object_quat",
-    "joint_pos_clean": PRIVILEGED_PREFIX + "joint_pos",
-    "joint_vel_clean": PRIVILEGED_PREFIX + "joint_vel",
-}
+OBSERVATION_PREFIX = "observation."
+# What a robot (or the simulation) reports each step, without the privileged truth.
+OBSERVATION_KEYS: tuple[str, ...] = tuple(k for k in REAL_FEATURES if k.startswith(OBSERVATION_PREFIX))
+
+
+def env_key(key: str) -> str:
+    """A schema key as a gymnasium env names it: without ``observation.``, which LeRobot's
+    ``preprocess_observation`` adds back (``observation.privileged.object_pos`` ->
+    ``privileged.object_pos``)."""
+    return key.removeprefix(OBSERVATION_PREFIX)
+
 
 # Which sensor source a student reads: the keys of its joint history.
 SENSOR_SOURCES: dict[str, tuple[str, str]] = {

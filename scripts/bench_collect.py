@@ -35,18 +35,19 @@ def sim_config(envs: int, nthread: int, seed: int):
 
 def bench_rollout(policy: Path, envs: int, nthread: int, frames: int, seed: int) -> dict:
     """collect()'s loop minus the writer: act, gather the frame, step."""
-    from orca_lerobot import hand, schema
+    from orca_lerobot import schema
     from orca_lerobot.rollout.load import load_policy
     from orca_lerobot.rollout.vecenv import OrcaVecEnv
 
     actor = load_policy(policy)
     env = OrcaVecEnv(sim_config(envs, nthread, seed), actor=actor.actor)
     groups, raw = env.get_observations(), env.raw
+    keys = [k for k in schema.features(True) if k != "action"]  # the task emits the schema's keys
     steps, t0 = 0, time.perf_counter()
     while steps < frames:
         act = actor.act(groups, raw)
-        frame = {schema.SIM_KEYS[k]: raw[k] for k in schema.SIM_KEYS}
-        frame["action"] = hand.action_to_joint(act)
+        frame = {k: raw[k] for k in keys}
+        frame["action"] = act
         groups, _, _, _ = env.step(torch.as_tensor(act))
         raw = env.raw
         steps += envs

@@ -87,10 +87,10 @@ def raw_physics(which: str, cores: int, seconds: float) -> int:
 def env_throughput(num_envs: int, seconds: float, nthread: int) -> int:
     env = CubeRotationBatch(SimConfig(num_envs=num_envs, nthread=nthread))
     rng = np.random.default_rng(0)
-    env.step(rng.uniform(-1, 1, (num_envs, hand.NUM_JOINTS)))
+    env.step(rng.uniform(hand.ROM_LOW, hand.ROM_HIGH, (num_envs, hand.NUM_JOINTS)))  # random joint targets (rad)
     steps, t0 = 0, time.perf_counter()
     while time.perf_counter() - t0 < seconds:
-        env.step(rng.uniform(-1, 1, (num_envs, hand.NUM_JOINTS)))
+        env.step(rng.uniform(hand.ROM_LOW, hand.ROM_HIGH, (num_envs, hand.NUM_JOINTS)))
         steps += num_envs
     return int(steps / (time.perf_counter() - t0))
 

@@ -20,11 +20,11 @@ def test_batch_of_8_equals_8_single_envs_with_the_same_seeds():
     singles = [CubeRotationBatch(dataclasses.replace(cfg, num_envs=1, nthread=1), seeds=[100 + i]) for i in range(8)]
     rng = np.random.default_rng(0)
     for _ in range(30):
-        a = rng.uniform(-1, 1, (8, hand.NUM_JOINTS))
+        a = rng.uniform(hand.ROM_LOW, hand.ROM_HIGH, (8, hand.NUM_JOINTS))  # joint targets (rad)
         ob, rb, tb, _, _ = batch.step(a)
         for i, s in enumerate(singles):
             os_, rs, ts, _, _ = s.step(a[i : i + 1])
-            for k in ("teacher", "critic", "joint_pos", "motor_pos", "joint_vel"):
+            for k in ("teacher", "critic", "observation.joint_pos", "observation.motor_pos", "observation.joint_vel"):
                 np.testing.assert_array_equal(ob[k][i], os_[k][0], err_msg=k)
             assert rb[i] == pytest.approx(rs[0], rel=1e-12) and tb[i] == ts[0]  # numpy sums in another order
 
@@ -61,7 +61,7 @@ def test_a_slippery_cube_makes_a_slippery_contact():
     rand = RandomizationConfig(cube_friction=(0.3, 0.3), hand_friction_scale=(0.8, 0.8))
     env = CubeRotationBatch(SimConfig(num_envs=2, nthread=1, randomization=rand))
     for _ in range(10):
-        env.step(np.tile(hand.joint_to_action(env.home), (2, 1)))
+        env.step(np.tile(env.home, (2, 1)))
     m, d = env.batch.get_model(0), env.batch.get_data(0)
     mujoco.mj_forward(m, d)
     cube = m.geom("cube").id
@@ -77,7 +77,7 @@ def test_soak_random_actions_no_warning_no_nan_no_tunnelling():
     a = rng.uniform(-1, 1, (32, hand.NUM_JOINTS))
     for _t in range(400):
         a = np.clip(a + rng.normal(0, 0.5, a.shape), -1, 1)  # random, with some persistence
-        obs, r, term, trunc, info = env.step(a)
+        obs, r, term, trunc, info = env.step(hand.action_to_joint(a))
         episodes += int(term.sum() + trunc.sum())
         assert np.isfinite(obs["teacher"]).all() and np.isfinite(r).all()
         pos = env.qpos[:, env.cube_q.start : env.cube_q.start + 3]
@@ -98,9 +98,9 @@ def test_gym_env_is_n1_of_the_batch():
     for _ in range(10):
         a = rng.uniform(hand.ROM_LOW, hand.ROM_HIGH)
         o, r, term, trunc, info = env.step(a)
-        ob, rb, *_ = batch.step(hand.joint_to_action(a[None]))
+        ob, rb, *_ = batch.step(a[None])
         assert r == pytest.approx(rb[0])
-        np.testing.assert_allclose(o["joint_pos"], ob["joint_pos"][0].astype(np.float32))
+        np.testing.assert_allclose(o["joint_pos"], ob["observation.joint_pos"][0].astype(np.float32))
     assert "is_success" in info and set(info["metrics"]) == {"rpm", "ra", "dfsr", "dc", "omega_z"}
     with pytest.raises(RuntimeError, match="reset"):
         OrcaCubeRotationEnv().step(np.zeros(17))

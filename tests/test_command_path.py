@@ -35,7 +35,7 @@ def test_batch_gym_env_and_twin_send_identical_commands(tmp_path):
     np.testing.assert_array_equal(env.batch.applied[0], batch.applied[0])
     for q in _targets():
         sent = features.action_to_vector(twin.send_action(features.vector_to_action(q)))
-        batch.step(H.joint_to_action(q)[None])
+        batch.step(q[None])
         env.step(q)
         expected = shaper(q)
         np.testing.assert_allclose(batch.applied[0], expected, atol=1e-12)
@@ -49,12 +49,12 @@ def test_the_rate_limit_binds_in_the_sim_as_on_the_hand():
     batch = CubeRotationBatch(SimConfig(num_envs=2, nthread=1, task=task))
     before = batch.applied.copy()
     far = np.where(before < 0.5 * (H.ROM_LOW + H.ROM_HIGH), H.ROM_HIGH, H.ROM_LOW)
-    batch.step(H.joint_to_action(far))
+    batch.step(far)
     moved = np.abs(batch.applied - before)
     assert moved.max() == pytest.approx(0.3)
     assert np.all(batch.applied[:, H.WRIST_INDEX] == 0.0)
     free = CubeRotationBatch(SimConfig(num_envs=2, nthread=1))
-    free.step(H.joint_to_action(far))
+    free.step(far)
     assert np.abs(free.applied - before).max() > 0.5  # None keeps the first teacher's task
 
 

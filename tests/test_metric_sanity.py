@@ -6,7 +6,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orca_lerobot import hand
 from orca_lerobot.rollout.rsl_rl_policy import RslRlPolicy
 from orca_lerobot.rollout.trials import run_trials, trial_sim_config
 from orca_lerobot.sim.task import TEACHER_OBS
@@ -20,13 +19,13 @@ class HoldStill:
     actor = "teacher"
 
     def __init__(self, pose: np.ndarray):
-        self.pose = hand.joint_to_action(pose)
+        self.pose = pose  # joint targets (rad)
 
     def reset(self, ids=None) -> None:
         """Stateless."""
 
     def act(self, groups, raw) -> np.ndarray:
-        return np.tile(self.pose, (len(raw["goal"]), 1))
+        return np.tile(self.pose, (len(raw["observation.goal"]), 1))
 
 
 def test_a_policy_that_does_nothing_scores_nothing():

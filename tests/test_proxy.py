@@ -45,7 +45,7 @@ def test_a_proxy_episode_runs_with_readings_one_step_late():
     b = CubeRotationBatch(cfg)
     assert np.all(b.latency == PROXY.latency_steps)
     for _ in range(10):
-        obs, _, _, _, info = b.step(H.joint_to_action(b.applied))
-    assert np.isfinite(obs["joint_pos"]).all() and not info["drop"].any()
+        obs, _, _, _, info = b.step(b.applied)
+    assert np.isfinite(obs["observation.joint_pos"]).all() and not info["drop"].any()
     with pytest.raises(ValueError, match="world"):
         CubeRotationBatch(dataclasses.replace(cfg, world="real"))

@@ -51,7 +51,6 @@ def test_shipped_folder_acts_as_the_run(shipped):
     from orca_lerobot.policies.pt.configuration_pt import student_inputs
     from orca_lerobot.policies.pt.modeling_pt import PTPolicy
     from orca_lerobot.rollout.lerobot_policy import LeRobotBatchPolicy
-    from orca_lerobot.schema import SIM_KEYS
 
     run, out = shipped
     for f in ("config.json", "model.safetensors", "policy_preprocessor.json", "policy_postprocessor.json"):
@@ -66,9 +65,8 @@ def test_shipped_folder_acts_as_the_run(shipped):
     frame = {k: torch.randn(2, f.shape[0]) for k, f in student_inputs("motor").items()}
     assert torch.equal(a.select_action(frame), b.select_action(frame))
     # with LeRobot's processors, as orca-lerobot evaluate and lerobot-eval load it
-    sim = {v: k for k, v in SIM_KEYS.items()}
     rng = np.random.default_rng(0)
-    raw = {sim[k]: rng.normal(size=(2, f.shape[0])).astype(np.float32) for k, f in student_inputs("motor").items()}
+    raw = {k: rng.normal(size=(2, f.shape[0])).astype(np.float32) for k, f in student_inputs("motor").items()}
     pa, pb = LeRobotBatchPolicy.from_pretrained(out), LeRobotBatchPolicy.from_pretrained(model)
     for _ in range(2):
         assert np.array_equal(pa.act(None, raw), pb.act(None, raw))

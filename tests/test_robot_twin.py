@@ -73,7 +73,7 @@ def test_twin_steps_once_per_action_with_the_hands_command_path(twin):
     obs = twin.get_observation()
     np.testing.assert_allclose(
         [obs[features.state_key("prev_command", n)] for n in H.JOINT_NAMES],
-        twin.batch.observations()["prev_command"][0],
+        twin.batch.observations()["observation.prev_command"][0],
         atol=1e-12,
     )
     np.testing.assert_allclose(

@@ -50,16 +50,16 @@ def _grasp_errors(cube):
     if cube is not None:
         env.batch.expand("body_mass")[:, env.model.body("cube").id] = 5.0
         env.batch.set_const()
-    action = env.prev_action.copy()
+    action = env.shaper.prev_action.copy()  # the reset pose's targets (rad)
     fingers = [hand.joint_index(f"{f}_{g}") for f in ("index", "middle", "ring") for g in ("mcp", "pip")]
-    action[:, fingers] = 1.0  # flex fully: blocked by the cube, free without one
+    action[:, fingers] = hand.ROM_HIGH[fingers]  # flex fully: blocked by the cube, free without one
     motor, joint = [], []
     for t in range(40):
         obs, *_ = env.step(action)
         if t >= 20:
-            clean = obs["joint_pos_clean"][:, fingers]
-            motor.append(np.abs(obs["motor_pos"][:, fingers] - clean).mean())
-            joint.append(np.abs(obs["joint_pos"][:, fingers] - clean).mean())
+            clean = obs["observation.privileged.joint_pos"][:, fingers]
+            motor.append(np.abs(obs["observation.motor_pos"][:, fingers] - clean).mean())
+            joint.append(np.abs(obs["observation.joint_pos"][:, fingers] - clean).mean())
     return np.mean(motor), np.mean(joint)
 
 

@@ -32,9 +32,9 @@ def test_cube_sizes_are_drawn_per_env_with_their_mass_target_and_collision_size(
     # p* holds each env's cube resting on the palm, and the cube starts there
     np.testing.assert_allclose(b.target[:, 2], b.palm_top + size / 2000.0 + 0.001)
     obs = b.observations()
-    np.testing.assert_allclose(obs["goal"][:, 3:], b.target)
+    np.testing.assert_allclose(obs["observation.goal"][:, 3:], b.target)
     for _ in range(20):  # 1 s holding the reset pose: every cube stays on the palm at its size
-        _, _, _, _, info = b.step(H.joint_to_action(b.applied))
+        _, _, _, _, info = b.step(b.applied)
         assert not info["drop"].any()
     z = b.qpos[:, b.cube_q.start + 2]
     np.testing.assert_allclose(z - b.palm_top, size / 2000.0, atol=0.004)
@@ -114,8 +114,9 @@ def test_latency_delivers_the_previous_reading():
     readings = []
     rng = np.random.default_rng(0)
     for _ in range(3):
-        obs, *_ = late.step(np.clip(H.joint_to_action(late.applied) + rng.normal(0, 0.3, (8, 17)), -1, 1))
-        readings.append((obs["joint_pos"].copy(), late.history[0]["joint_pos"].copy()))
+        noisy = np.clip(H.joint_to_action(late.applied) + rng.normal(0, 0.3, (8, 17)), -1, 1)
+        obs, *_ = late.step(H.action_to_joint(noisy))
+        readings.append((obs["observation.joint_pos"].copy(), late.history[0]["joint_pos"].copy()))
     (_, fresh1), (seen2, _) = readings[0], readings[1]
     on = late.latency > 0
     np.testing.assert_array_equal(seen2[on], fresh1[on])
@@ -125,9 +126,9 @@ def test_latency_delivers_the_previous_reading():
     two = _batch(num_envs=2, seed=5, task=T.TaskConfig(latency_steps=2, latency_min=2))
     fresh = []
     for _ in range(3):
-        obs, *_ = two.step(H.joint_to_action(two.applied))
+        obs, *_ = two.step(two.applied)
         fresh.append(two.history[0]["joint_pos"].copy())
-    np.testing.assert_array_equal(obs["joint_pos"], fresh[0])
+    np.testing.assert_array_equal(obs["observation.joint_pos"], fresh[0])
 
 
 def test_a_command_can_change_once_mid_episode():
@@ -136,7 +137,7 @@ def test_a_command_can_change_once_mid_episode():
     first = b.speed.copy()
     assert np.all((b.resample_step >= 20) & (b.resample_step < 60))
     for _ in range(60):
-        b.step(H.joint_to_action(b.applied))
+        b.step(b.applied)
     assert np.all(b.speed != first)
 
 

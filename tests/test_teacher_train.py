@@ -137,10 +137,11 @@ def test_residual_actions_are_around_home_and_ship_with_the_policy(tmp_path):
 
     home = TaskConfig().home_pose()
     amap = ActionMap.from_scale(0.6, home)
-    assert np.allclose(hand.action_to_joint(amap.to_task(np.zeros((1, 17)))), home)
-    full = hand.action_to_joint(amap.to_task(np.ones((1, 17))))
+    assert np.allclose(amap.to_joint(np.zeros((1, 17))), home)
+    full = amap.to_joint(np.ones((1, 17)))
     assert np.allclose(full, hand.clamp_to_rom(home + 0.6))  # scale in radians, clamped to the ROM
-    assert np.allclose(ActionMap.from_scale(None, home).to_task(np.full((1, 17), 0.3)), 0.3)  # the paper's map
+    paper = ActionMap.from_scale(None, home).to_joint(np.full((1, 17), 0.3))  # the paper's map: over the ROM
+    assert np.allclose(hand.joint_to_action(paper), 0.3)
 
     out = export_random_actor(tmp_path / "actor")
     cfg = json.loads((out / "config.json").read_text())
@@ -153,7 +154,7 @@ def test_residual_actions_are_around_home_and_ship_with_the_policy(tmp_path):
     from tensordict import TensorDict
 
     groups = TensorDict({"teacher": torch.randn(2, 81)}, batch_size=[2])
-    assert np.allclose(hand.action_to_joint(policy.act(groups)), home)
+    assert np.allclose(policy.act(groups), home)  # joint targets (rad)
 
 
 def test_a_run_starts_from_a_shipped_actor_and_refuses_another_architecture(tmp_path):

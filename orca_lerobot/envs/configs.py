@@ -18,7 +18,6 @@ from lerobot.envs.configs import EnvConfig
 
 from orca_lerobot import schema
 from orca_lerobot.protocol import PROTOCOL
-from orca_lerobot.sim.gym_env import STUDENT_KEYS
 
 GYM_ID = "OrcaCubeRotateZ-v0"
 
@@ -55,13 +54,13 @@ class OrcaCubeEnv(EnvConfig):
         default_factory=lambda: {
             "action": PolicyFeature(type=FeatureType.ACTION, shape=(17,)),
             **{
-                k: PolicyFeature(type=FeatureType.STATE, shape=schema.REAL_FEATURES[f"observation.{k}"]["shape"])
-                for k in STUDENT_KEYS
+                schema.env_key(k): PolicyFeature(type=FeatureType.STATE, shape=schema.REAL_FEATURES[k]["shape"])
+                for k in schema.OBSERVATION_KEYS
             },
         }
     )
     features_map: dict[str, str] = field(
-        default_factory=lambda: {"action": "action", **{k: f"observation.{k}" for k in STUDENT_KEYS}}
+        default_factory=lambda: {"action": "action", **{schema.env_key(k): k for k in schema.OBSERVATION_KEYS}}
     )
 
     @property

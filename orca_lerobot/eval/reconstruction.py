@@ -82,6 +82,15 @@ def mean_std(x: np.ndarray, axis: int = 0) -> tuple[np.ndarray, np.ndarray]:
 
 
 # ---------------------------------------------------------------------------------------------- rollout
+# What the study scores, by its names here, from the task's observation keys (sim.observations).
+TRUTH_KEYS = {
+    "object_pos": "observation.privileged.object_pos",
+    "joint_pos_clean": "observation.privileged.joint_pos",
+    "joint_vel_clean": "observation.privileged.joint_vel",
+    **{k: f"observation.{k}" for k in ("joint_pos", "joint_vel", "motor_pos", "motor_vel")},
+}
+
+
 class ObservingPolicy:
     """A BatchPolicy that lets ``driver`` act and every model observe, recording truth and reconstructions."""
 
@@ -96,8 +105,7 @@ class ObservingPolicy:
             m.reset(ids)
 
     def act(self, groups: TensorDict, raw: dict[str, np.ndarray]) -> np.ndarray:
-        keys = ("object_pos", "joint_pos_clean", "joint_vel_clean", "joint_pos", "joint_vel", "motor_pos", "motor_vel")
-        self.truth.append({k: raw[k].copy() for k in keys})
+        self.truth.append({name: raw[key].copy() for name, key in TRUTH_KEYS.items()})
         action = None
         for name, m in self.models.items():
             a = m.act(groups, raw)

@@ -21,13 +21,14 @@ from pathlib import Path
 import numpy as np
 from tensordict import TensorDict
 
-from orca_lerobot import hand
+from orca_lerobot import hand, schema
 from orca_lerobot.protocol import PROTOCOL
 from orca_lerobot.rollout.trials import BatchPolicy, run_trials, trial_sim_config
 
 CONDITIONS: dict[str, int | None] = {"no cube": None, "45 mm": 45, "55 mm": 55, "65 mm": 65}
 JOINTS = ("thumb_mcp", "thumb_pip", "index_mcp", "ring_mcp")  # the paper's panels (a)-(d)
-SOURCES = {"joint sensor": "joint_pos", "motor estimate": "motor_pos", "true position": "joint_pos_clean"}
+# schema keys as the gym env names them (schema.env_key)
+SOURCES = {"joint sensor": "joint_pos", "motor estimate": "motor_pos", "true position": "privileged.joint_pos"}
 COLORS = {"no cube": "tab:gray", "45 mm": "tab:blue", "55 mm": "tab:orange", "65 mm": "tab:red"}
 
 
@@ -35,6 +36,7 @@ class SweepPolicy:
     """Scripted closing/opening: the ``orca_sweep`` teleoperator's sine wave, for N envs at once."""
 
     actor = "teacher"  # reads no observation; any env groups do
+    groups: tuple[str, ...] = ()
 
     def __init__(self, amplitude: float = 0.4, period_s: float = 4.0, fps: float = 20.0):
         from orca_lerobot.sim.task import TaskConfig
@@ -58,23 +60,23 @@ class SweepPolicy:
     def act(self, groups: TensorDict, raw: dict[str, np.ndarray]) -> np.ndarray:
         q = self.target(self.tick)
         self.tick += 1
-        return np.tile(hand.joint_to_action(q), (len(raw["goal"]), 1))
+        return np.tile(q, (len(raw["observation.goal"]), 1))
 
 
 class RecordingPolicy:
     """Wraps a BatchPolicy; keeps, per step, the command last sent and what it produced."""
 
-    KEYS = ("prev_command", "joint_pos_clean", "joint_pos", "motor_pos")
+    KEYS = ("prev_command", *SOURCES.values())
 
     def __init__(self, inner: BatchPolicy):
-        self.inner, self.actor = inner, inner.actor
+        self.inner, self.actor, self.groups = inner, inner.actor, inner.groups
         self.frames: list[dict[str, np.ndarray]] = []
 
     def reset(self, ids: np.ndarray | None = None) -> None:
         self.inner.reset(ids)
 
     def act(self, groups: TensorDict, raw: dict[str, np.ndarray]) -> np.ndarray:
-        self.frames.append({k: raw[k].copy() for k in self.KEYS})
+        self.frames.append({k: raw[schema.OBSERVATION_PREFIX + k].copy() for k in self.KEYS})
         return self.inner.act(groups, raw)
 
     def arrays(self) -> dict[str, np.ndarray]:
@@ -132,7 +134,7 @@ def evaluate(
     figures = {
         src: str(plot_scatter(data, key, src, out_dir / f"tracking_{key}.png"))
         for src, key in SOURCES.items()
-        if key != "joint_pos_clean"
+        if key != "privileged.joint_pos"
     }
     result = {
         "driver": str(policy_dir) if policy_dir is not None else "scripted sweep (amplitude 0.4 half ROM, 4 s period)",

@@ -1,11 +1,11 @@
-"""The PPO actor's action space, and its map onto the task's normalized joint targets.
+"""The PPO actor's action space, and its map onto the task's joint targets (radians).
 
-The task (and every dataset, robot and evaluation) speaks absolute targets normalized over the
-ROM. The paper's mapping puts a zero action at the middle of the ROM, far from the cube, so
-exploration seldom touches it. A residual around the pre-grasp home pose (target = home +
-scale * a radians, clamped to the ROM), as MuJoCo Playground's LEAP-hand rotate-z uses with
-scale 0.6, starts every joint beside the cube. The map lives with the actor: training applies
-it in ``OrcaVecEnv``, a shipped policy applies it in ``RslRlPolicy.act``.
+The task (and every dataset, robot and evaluation) speaks absolute joint targets in radians. The
+paper's mapping spreads an actor's [-1, 1] over the ROM, which puts a zero action at the middle of
+the ROM, far from the cube, so exploration seldom touches it. A residual around the pre-grasp home
+pose (target = home + scale * a radians, clamped to the ROM), as MuJoCo Playground's LEAP-hand
+rotate-z uses with scale 0.6, starts every joint beside the cube. The map lives with the actor:
+training applies it in ``OrcaVecEnv``, a shipped policy applies it in ``RslRlPolicy.act``.
 """
 
 from __future__ import annotations
@@ -26,12 +26,12 @@ class ActionMap:
         if self.scale is not None and len(self.home) != hand.NUM_JOINTS:
             raise ValueError(f"a residual action map needs a {hand.NUM_JOINTS}-joint home, got {len(self.home)}")
 
-    def to_task(self, a: np.ndarray) -> np.ndarray:
-        """Actor outputs (N, 17) to the task's normalized absolute targets."""
+    def to_joint(self, a: np.ndarray) -> np.ndarray:
+        """Actor outputs (N, 17) in [-1, 1] to the task's joint targets (radians, within the ROM)."""
         a = np.clip(np.asarray(a, dtype=float), -1.0, 1.0)
         if self.scale is None:
-            return a
-        return hand.joint_to_action(hand.clamp_to_rom(np.asarray(self.home) + self.scale * a))
+            return hand.action_to_joint(a)
+        return hand.clamp_to_rom(np.asarray(self.home) + self.scale * a)
 
     def to_meta(self) -> dict:
         return {"action_scale": self.scale, "action_home": list(self.home)}

@@ -26,7 +26,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from orca_lerobot import hand, schema
+from orca_lerobot import schema
 from orca_lerobot.data.destination import check_destination, check_partial_free
 from orca_lerobot.data.interrupt import StopSignals
 from orca_lerobot.data.writer import OrcaDatasetWriter
@@ -56,6 +56,7 @@ class _Episodes:
         self.buf = {
             k: np.zeros((max_steps + 1, n, *ft["shape"]), np.float32) for k, ft in schema.features(True).items()
         }
+        self.observation_keys = [k for k in self.buf if k != "action"]  # the task emits them by these names
         self.length = np.zeros(n, dtype=int)
         self.info: list[dict] = [{} for _ in range(n)]
         self.envs = np.arange(n)
@@ -164,8 +165,8 @@ def _write(cfg: CollectConfig, command, env, actor, labeler, buffers: _Episodes,
             if cfg.beta > 0 and actor is not labeler:
                 take = mix.random(n) < cfg.beta
                 act = np.where(take[:, None], label, act)
-            frame = {schema.SIM_KEYS[k]: raw[k] for k in schema.SIM_KEYS}
-            frame["action"] = hand.action_to_joint(label)
+            frame = {k: raw[k] for k in buffers.observation_keys}
+            frame["action"] = label  # the labeler's joint targets (radians)
             buffers.add(frame)
             groups, _, dones, _ = env.step(torch.as_tensor(act))
             raw = env.raw

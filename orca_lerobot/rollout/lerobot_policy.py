@@ -15,9 +15,19 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
-from orca_lerobot import hand, schema
+from orca_lerobot import hand
+from orca_lerobot.rollout.action_space import ActionMap
 
-DATASET_TO_SIM = {v: k for k, v in schema.SIM_KEYS.items()}
+PAPER_MAP = ActionMap(scale=None)
+
+
+def on_normalized_grid(q: np.ndarray) -> np.ndarray:
+    """Joint targets (radians, as the dataset's ``action``) as the paper's normalized map writes
+    them: within 1 ulp of ``q``.  The shipped students were measured when the task took normalized
+    actions, which put every target through this round trip; keeping it here (the one place)
+    keeps their evaluations bit-identical.  Without it, pt_joint's 3-trial RPM at 55 mm moves in
+    the 4th decimal of one trial (14.0394 -> 14.0393): 1-ulp commands through contact dynamics."""
+    return PAPER_MAP.to_joint(hand.joint_to_action(q))
 
 
 class LeRobotBatchPolicy:
@@ -26,7 +36,8 @@ class LeRobotBatchPolicy:
     def __init__(self, policy, preprocessor, postprocessor):
         self.policy = policy.eval()
         self.pre, self.post = preprocessor, postprocessor
-        self.keys = list(policy.config.input_features)
+        self.keys = list(policy.config.input_features)  # dataset keys, which the task emits as they are
+        self.groups = tuple(self.keys)  # the observation groups it reads
         self.T = policy.config.n_obs_steps
         self.windows: dict[str, torch.Tensor] | None = None
         self.fresh: np.ndarray | None = None
@@ -51,8 +62,8 @@ class LeRobotBatchPolicy:
 
     @torch.inference_mode()
     def act(self, groups: TensorDict | None, raw: dict[str, np.ndarray]) -> np.ndarray:
-        n = len(raw["goal"])
-        frame = {k: torch.as_tensor(raw[DATASET_TO_SIM[k]], dtype=torch.float32) for k in self.keys}
+        n = len(raw["observation.goal"])
+        frame = {k: torch.as_tensor(raw[k], dtype=torch.float32) for k in self.keys}
         frame = self.pre(frame)
         if self.windows is None:
             self.windows = {k: frame[k][:, None].repeat(1, self.T, 1) for k in self.keys}
@@ -68,4 +79,4 @@ class LeRobotBatchPolicy:
         chunk = self.policy.predict_action_chunk(self.windows)
         action = self.post(chunk[:, 0])
         self.last_reconstruction = {k: v.numpy() for k, v in self.policy.last_reconstruction.items()}
-        return hand.joint_to_action(action.numpy().astype(np.float64)).clip(-1.0, 1.0)
+        return on_normalized_grid(action.numpy().astype(np.float64))

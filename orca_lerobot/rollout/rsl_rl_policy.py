@@ -38,11 +38,13 @@ def build_actor(group_dims: dict[str, int], actor: str, model_cfg: dict) -> MLPM
 
 
 class RslRlPolicy:
-    """Deterministic (mean) actions of a PPO actor, from the observation groups of ``OrcaVecEnv``."""
+    """Deterministic (mean) actions of a PPO actor, from the observation groups of ``OrcaVecEnv``,
+    as the task's joint targets (radians) through the actor's ``ActionMap``."""
 
     def __init__(self, model: MLPModel, actor: str, meta: dict | None = None):
         self.model = model.eval()
         self.actor = actor
+        self.groups = ACTOR_GROUPS[actor]  # the observation groups it reads
         self.meta = meta or {}
         self.action_map = ActionMap.from_meta(self.meta)
 
@@ -64,7 +66,7 @@ class RslRlPolicy:
 
     @torch.inference_mode()
     def act(self, groups: TensorDict, raw: dict[str, np.ndarray] | None = None) -> np.ndarray:
-        return self.action_map.to_task(self.model(groups).numpy())
+        return self.action_map.to_joint(self.model(groups).numpy())
 
 
 class DirectionPairPolicy:
@@ -83,6 +85,7 @@ class DirectionPairPolicy:
             raise ValueError(f"the pair's members read different observations: {sorted(actors)}")
         self.members = members
         self.actor = actors.pop()
+        self.groups = ACTOR_GROUPS[self.actor]
         self.meta = meta or {}
 
     @classmethod
@@ -97,7 +100,7 @@ class DirectionPairPolicy:
         """MLPs keep no state between steps."""
 
     def act(self, groups: TensorDict, raw: dict[str, np.ndarray]) -> np.ndarray:
-        sign = np.where(np.asarray(raw["goal"])[:, 2] < 0, -1.0, 1.0)
+        sign = np.where(np.asarray(raw["observation.goal"])[:, 2] < 0, -1.0, 1.0)
         out = None
         for name, member in self.members.items():
             rows = sign == PAIR_MEMBERS[name]

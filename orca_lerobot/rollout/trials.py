@@ -20,7 +20,8 @@ from orca_lerobot.sim.task import CommandConfig
 
 
 class BatchPolicy(Protocol):
-    actor: str  # which observation groups it reads (ACTOR_GROUPS key, or "pt")
+    actor: str  # which kind of actor it is (an ACTOR_GROUPS key, or "pt")
+    groups: tuple[str, ...]  # the observation groups it reads (policy groups or schema keys)
 
     def reset(self, ids: np.ndarray | None = None) -> None: ...
 

@@ -16,6 +16,7 @@ import numpy as np
 from orca_lerobot import hand
 from orca_lerobot.command import CommandShaper
 from orca_lerobot.constants import PALM_TOP_Z, goal_command, target_position
+from orca_lerobot.sim import observations as O
 from orca_lerobot.sim import task as T
 from orca_lerobot.sim.metrics import RotationMetrics
 from orca_lerobot.sim.model import (
@@ -26,6 +27,7 @@ from orca_lerobot.sim.model import (
     joint_dof_addr,
     joint_qpos_addr,
 )
+from orca_lerobot.sim.observations import CameraPoseModel
 from orca_lerobot.sim.pregrasp import PregraspTable
 from orca_lerobot.sim.proxy import PROXY, build_proxy_model, proxy_motor_encoder
 from orca_lerobot.sim.randomize import RandomizationConfig, Randomizer
@@ -40,8 +42,6 @@ from orca_lerobot.sim.rotations import (
     yaw_quat,
 )
 from orca_lerobot.sim.sensors import JointSensorConfig, JointSensors, MotorEncoderConfig, MotorEncoders
-
-FINGERS = ("thumb", "index", "middle", "ring", "pinky")
 
 
 @dataclass(frozen=True)
@@ -89,7 +89,7 @@ class CubeRotationBatch:
         self.qpos, self.qvel, self.ctrl = (self.batch.bind(k) for k in ("qpos", "qvel", "ctrl"))
         self.actuator_force = self.batch.bind("actuator_force")
         self.site_xpos = self.batch.bind("site_xpos")
-        self.tip_sites = np.array([self.model.site(f"{f}_tip").id for f in FINGERS])
+        self.tip_sites = np.array([self.model.site(f"{f}_tip").id for f in hand.FINGERS])
         self.jq, self.jd = joint_qpos_addr(self.model), joint_dof_addr(self.model)
         if self.has_cube:
             adr = self.model.jnt_qposadr[self.model.joint("cube").id]
@@ -119,7 +119,6 @@ class CubeRotationBatch:
         t = cfg.task
         self.shaper = CommandShaper(t.ema_alpha, t.max_step_rad, t.lock_wrist)  # the hand's command path
         self.shaper.reset(np.tile(self.home, (n, 1)))
-        self.prev_action = np.tile(hand.joint_to_action(self.home), (n, 1))
         self.speed = np.zeros(n)
         self.resample_step = np.full(n, -1)  # the step at which an episode re-samples its command
         self.latency = np.zeros(n, dtype=int)  # control steps the readings arrive late, per episode
@@ -134,7 +133,10 @@ class CubeRotationBatch:
         # the last readings, newest first, for latency: history[k] is the reading k steps old
         depth = max(cfg.task.latency_steps, PROXY.latency_steps if cfg.world == "proxy" else 0) + 1
         self.history = [{k: v.copy() for k, v in self.sensor.items()} for _ in range(depth)]
+        # Extero-PPO's object pose (its own generator: the other draws are the same with or without it)
+        self.camera = CameraPoseModel(n, np.random.default_rng(cfg.seed + 10_000_019))
         self.reset_all()
+        self.camera_obs = self.camera.observe(*self._cube_pose())
 
     def set_progress(self, iteration: int) -> None:
         """Training's progress: the reward curriculum's scales (TaskConfig.curriculum) for the
@@ -174,8 +176,7 @@ class CubeRotationBatch:
         self.qpos[np.ix_(ids, self.jq)] = q0
         self.qvel[ids] = 0.0
         self.ctrl[ids] = q0
-        self.shaper.reset(q0, ids=ids)
-        self.prev_action[ids] = hand.joint_to_action(q0)
+        self.shaper.reset(q0, ids=ids)  # the previous target and command of a new episode: its pose
         self.speed[ids] = [T.sample_command(task.command, self.rngs[i]) for i in ids]
         self._draw_episode_extras(ids)
         self.metrics.reset(ids)
@@ -197,6 +198,7 @@ class CubeRotationBatch:
         for old in self.history:
             for k in s:
                 old[k][ids] = s[k][ids]
+        self.camera.reset(ids, *self._cube_pose())
 
     def _draw_episode_extras(self, ids: np.ndarray) -> None:
         """Per-episode draws beyond DR: the reading latency and when (if) the command re-samples.
@@ -232,10 +234,13 @@ class CubeRotationBatch:
         self.cube_quat_prev[ids] = quats
 
     # ---------------------------------------------------------------- step
-    def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, dict]:
-        """Apply normalized actions (N, 17); returns obs, reward, terminated, truncated, info."""
-        a = np.clip(np.nan_to_num(np.asarray(action, dtype=float)), -1.0, 1.0)
-        self.ctrl[:] = self.shaper(hand.action_to_joint(a))
+    def step(self, target: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, dict]:
+        """Apply joint targets (N, 17), radians in the joint table's order, clamped to the ROM (a NaN
+        is 0 rad); returns obs, reward, terminated, truncated, info."""
+        q = hand.clamp_to_rom(np.nan_to_num(np.asarray(target, dtype=float)))
+        # the act and rate regularizers are defined on targets normalized over the ROM
+        a, a_prev = hand.joint_to_action(q), hand.joint_to_action(self.shaper.prev_action)
+        self.ctrl[:] = self.shaper(q)
         self._push()
         self.batch.step(nstep=DECIMATION)
         self.episode_step += 1
@@ -262,13 +267,12 @@ class CubeRotationBatch:
             omega_cmd,
             qd,
             a,
-            self.prev_action,
+            a_prev,
             drop,
         )
         scaled = {k: v * self.curriculum_scales[k] for k, v in terms.items()}
         paid = sum(v for k, v in scaled.items() if k != "drop")
         reward = CONTROL_DT * (np.where(drop, 0.0, paid) + scaled["drop"])
-        self.prev_action = a
         self.episode_return += reward
         self._read_sensors(q, qd)
         self.metrics.update(self.omega[:, 2] * CONTROL_DT, drop)
@@ -287,6 +291,7 @@ class CubeRotationBatch:
             info["done_ids"] = done
             if len(done) and self.cfg.auto_reset:
                 self.reset(done)
+        self.camera_obs = self.camera.observe(*self._cube_pose())
         return self.observations(), reward, terminated, timeout & ~terminated, info
 
     def _push(self) -> None:
@@ -326,38 +331,30 @@ class CubeRotationBatch:
         self.sensor = {k: np.stack([h[k] for h in self.history])[self.latency, rows] for k in fresh}
 
     # ---------------------------------------------------------------- observations
+    def _cube_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """(N, 3) cube position and (N, 4) orientation (w >= 0); p* and identity without a cube."""
+        if not self.has_cube:
+            return self.target.copy(), np.tile([1.0, 0, 0, 0], (self.n, 1))
+        pos = self.qpos[:, self.cube_q.start : self.cube_q.start + 3].copy()
+        return pos, canonical(self.qpos[:, self.cube_q.start + 3 : self.cube_q.stop])
+
     def observations(self) -> dict[str, np.ndarray]:
-        """Every observation group, in physical units, plus the assembled policy vectors."""
-        q, qd = self.qpos[:, self.jq], self.qvel[:, self.jd]
+        """One step's observation of every actor: the dataset schema's keys (privileged ones
+        included, radians) and the policy groups of ``sim.observations.POLICY_GROUPS``."""
+        cube_pos, cube_quat = self._cube_pose()
         if self.has_cube:
-            cube_pos = self.qpos[:, self.cube_q.start : self.cube_q.start + 3].copy()
-            cube_quat = canonical(self.qpos[:, self.cube_q.start + 3 : self.cube_q.stop])
             cube_linvel = self.qvel[:, self.cube_d.start : self.cube_d.start + 3]
         else:
-            cube_pos, cube_quat = self.target.copy(), np.tile([1.0, 0, 0, 0], (self.n, 1))
             cube_linvel = np.zeros((self.n, 3))
-        goal = goal_command(self.speed, self.target)
-        obs = {
-            **{k: v.copy() for k, v in self.sensor.items()},
-            "prev_action": hand.action_to_joint(self.prev_action),  # previous joint targets (rad)
-            "prev_command": self.applied.copy(),  # the joint command last sent, after the EMA (rad)
-            "goal": goal,
-            "object_pos": cube_pos,
-            "object_quat": cube_quat,
-            "joint_pos_clean": q.copy(),
-            "joint_vel_clean": qd.copy(),
+        frame = {
+            **{f"observation.{k}": v.copy() for k, v in self.sensor.items()},
+            O.PREV_ACTION: self.shaper.prev_action.copy(),  # the previous joint targets (clamped)
+            O.PREV_COMMAND: self.applied.copy(),  # the joint command last sent, after the EMA
+            O.GOAL: goal_command(self.speed, self.target),
+            O.OBJECT_POS: cube_pos,
+            O.OBJECT_QUAT: cube_quat,
+            O.JOINT_POS_CLEAN: self.qpos[:, self.jq],
+            O.JOINT_VEL_CLEAN: self.qvel[:, self.jd],
         }
-        pieces = {
-            "joint_pos": hand.joint_to_action(q),
-            "joint_vel": qd,
-            "object_pos": cube_pos,
-            "object_quat": cube_quat,
-            "goal": goal,
-            "prev_action": self.prev_action,
-            "prev_command": hand.joint_to_action(self.applied),
-        }
-        teacher = np.concatenate([pieces[name] for name, _ in T.TEACHER_OBS], axis=-1)
-        tips = self.site_xpos[:, self.tip_sites].reshape(self.n, -1)
-        obs["teacher"] = teacher
-        obs["critic"] = np.concatenate([teacher, cube_linvel, self.omega, tips - np.tile(cube_pos, 5)], axis=-1)
-        return obs
+        tips = self.site_xpos[:, self.tip_sites]
+        return {**frame, **O.policy_groups(frame, cube_linvel, self.omega, tips, self.camera_obs.copy())}

@@ -1,8 +1,9 @@
 """One cube-rotation env with the gymnasium API: N = 1 of ``CubeRotationBatch``, not a copy.
 
-Observation keys are the dataset schema's without the ``observation.`` prefix (LeRobot's
-``preprocess_observation`` adds it back), so a policy trained on the datasets runs here as is.
-Actions are the 17 joint targets in radians, as the dataset's ``action`` and the robot's.
+Observation keys are the dataset schema's without the ``observation.`` prefix (``schema.env_key``;
+LeRobot's ``preprocess_observation`` adds it back), so a policy trained on the datasets runs here
+as is. Actions are the 17 joint targets in radians, as the dataset's ``action``, the robot's and
+the task's ``step``.
 """
 
 from __future__ import annotations
@@ -16,17 +17,6 @@ from gymnasium import spaces
 
 from orca_lerobot import hand, schema
 from orca_lerobot.sim.batch import CubeRotationBatch, SimConfig
-
-STUDENT_KEYS = ("joint_pos", "joint_vel", "motor_pos", "motor_vel", "prev_action", "prev_command", "goal")
-PRIVILEGED_KEYS = ("object_pos", "object_quat", "joint_pos_clean", "joint_vel_clean")
-KEY_DIMS = {
-    **{k: hand.NUM_JOINTS for k in STUDENT_KEYS if k != "goal"},
-    "goal": 6,
-    "object_pos": 3,
-    "object_quat": 4,
-    "joint_pos_clean": hand.NUM_JOINTS,
-    "joint_vel_clean": hand.NUM_JOINTS,
-}
 
 
 class OrcaCubeRotationEnv(gym.Env):
@@ -47,9 +37,10 @@ class OrcaCubeRotationEnv(gym.Env):
         self._batch: CubeRotationBatch | None = None
         self.render_mode = render_mode
         self._renderer = None
-        keys = STUDENT_KEYS + (PRIVILEGED_KEYS if include_privileged else ())
+        features = schema.features(include_privileged)
+        self.keys = [k for k in features if k.startswith(schema.OBSERVATION_PREFIX)]  # the task's names
         self.observation_space = spaces.Dict(
-            {k: spaces.Box(-np.inf, np.inf, (KEY_DIMS[k],), dtype=np.float32) for k in keys}
+            {schema.env_key(k): spaces.Box(-np.inf, np.inf, features[k]["shape"], dtype=np.float32) for k in self.keys}
         )
         self.action_space = spaces.Box(hand.ROM_LOW.astype(np.float32), hand.ROM_HIGH.astype(np.float32))
 
@@ -70,7 +61,7 @@ class OrcaCubeRotationEnv(gym.Env):
         return self._batch
 
     def _obs(self, raw: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        return {k: raw[k][0].astype(np.float32) for k in self.observation_space.spaces}
+        return {schema.env_key(k): raw[k][0].astype(np.float32) for k in self.keys}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -99,8 +90,8 @@ class OrcaCubeRotationEnv(gym.Env):
             self._renderer = None
 
     def step(self, action: np.ndarray):
-        a = hand.joint_to_action(np.asarray(action, dtype=float).reshape(1, hand.NUM_JOINTS))
-        raw, reward, terminated, truncated, info = self.batch.step(a)
+        target = np.asarray(action, dtype=float).reshape(1, hand.NUM_JOINTS)
+        raw, reward, terminated, truncated, info = self.batch.step(target)
         # NaN (RA before any turn) is reported as None, so infos compare and serialize
         m = {k: (float(v[0]) if np.isfinite(v[0]) else None) for k, v in self.batch.metrics.summary().items()}
         drop = bool(info["drop"][0])

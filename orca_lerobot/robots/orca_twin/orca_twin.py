@@ -19,11 +19,10 @@ from lerobot.robots.robot import Robot
 from lerobot.utils.decorators import check_if_already_connected, check_if_not_connected
 
 from orca_lerobot import hand as H
+from orca_lerobot import schema
 from orca_lerobot.robots import features
 
 from .config_orca_twin import OrcaTwinConfig
-
-SENSOR_GROUPS = ("joint_pos", "joint_vel", "motor_pos", "motor_vel", "goal")
 
 
 class OrcaTwin(features.OrcaFeaturesMixin, Robot):
@@ -92,13 +91,13 @@ class OrcaTwin(features.OrcaFeaturesMixin, Robot):
 
     @check_if_not_connected
     def get_observation(self) -> dict[str, float]:
-        groups = {k: self._obs[k][0] for k in (*SENSOR_GROUPS, "prev_action", "prev_command")}
+        groups = {schema.env_key(k): self._obs[k][0] for k in schema.OBSERVATION_KEYS}
         return features.observation_from_groups(groups)
 
     @check_if_not_connected
     def send_action(self, action: dict[str, float]) -> dict[str, float]:
         target = H.clamp_to_rom(features.action_to_vector(action))  # ValueError naming the joint, as on the hand
-        obs, _, _, _, info = self.batch.step(H.joint_to_action(target)[None])
+        obs, _, _, _, info = self.batch.step(target[None])
         self._obs = obs
         self.drops += int(info["drop"][0])
         return features.vector_to_action(self.batch.applied[0])

@@ -21,15 +21,10 @@ from orca_lerobot.constants import goal_command, target_position
 
 ACTION_SUFFIX = ".pos"
 
-# (schema key without "observation.", element names), in the order of observation.state
-STATE_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("joint_pos", hand.JOINT_NAMES),
-    ("joint_vel", hand.JOINT_NAMES),
-    ("motor_pos", hand.JOINT_NAMES),
-    ("motor_vel", hand.JOINT_NAMES),
-    ("prev_action", hand.JOINT_NAMES),
-    ("prev_command", hand.JOINT_NAMES),
-    ("goal", tuple(schema.GOAL_NAMES)),
+# (schema key without "observation.", element names), in the order of observation.state: the
+# schema's real observation keys, in its order
+STATE_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = tuple(
+    (schema.env_key(k), tuple(schema.REAL_FEATURES[k]["names"])) for k in schema.OBSERVATION_KEYS
 )
 STATE_KEY = "observation.state"
 ACTION_KEY = "action"

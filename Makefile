@@ -34,7 +34,7 @@ bench: setup
 # robustness grid, the proxy, the reconstruction and tracking studies: reports/README.md. Cells run on
 # every core and through the cache (reports/evals/): a rerun evaluates only what changed.
 report: setup
-	$(PY) scripts/make_report.py --mode full
+	$(PY) scripts/make_report.py --mode full --prune-stale
 
 # The same code at tiny budgets (throwaway policies where policies/ lacks them): reports/quick/README.md.
 report-quick: setup

@@ -2,6 +2,8 @@
 
 import importlib.util
 import json
+import re
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -112,25 +114,27 @@ def test_comparison_text_follows_the_numbers():
 def _make_report():
     spec = importlib.util.spec_from_file_location("make_report", ROOT / "scripts" / "make_report.py")
     module = importlib.util.module_from_spec(spec)
+    sys.modules["make_report"] = module  # its dataclasses resolve their module
     spec.loader.exec_module(module)
     return module
 
 
-def test_quick_report_end_to_end(tmp_path):
+def test_quick_report_end_to_end(tmp_path, capsys):
     out = tmp_path / "report"
-    readme = _make_report().main(
-        ["--mode", "quick", "--out", str(out), "--policies", str(tmp_path / "no_policies"), "--no-progress"]
-    )
+    empty = str(tmp_path / "none")
+    argv = ["--mode", "quick", "--out", str(out), "--policies", empty, "--students", empty, "--train-root", empty]
+    readme = _make_report().main([*argv, "--trials", "2", "--seconds", "1"])
     text = readme.read_text()
-    for title in ("## Table I", "## Table II", "## Table III", "reconstruction", "Joint command vs actual"):
+    for title in ("## The paper's claims", "## Table I", "## Table II", "## Table III", "## The robustness grid",
+                  "## The reality proxy", "## Object-position reconstruction", "Joint command vs actual"):  # fmt: skip
         assert title in text, title
-    assert "ours, simulation" in text and "paper, real hand" in text and "throwaway" in text
-    assert "not trained" not in text  # quick mode fills every missing policy
-    for png in ("recon_xyz", "recon_bar", "joint_heatmap", "tracking_joint_pos", "tracking_motor_pos"):
+    assert "throwaway" in text and "not evaluated" not in text  # quick mode fills every missing policy
+    assert re.search(r"\d+\.\d+ \[\d+\.\d+, \d+\.\d+\]", text)  # mean [95% interval]
+    for png in ("recon_xyz", "recon_grid", "joint_heatmap", "tracking_joint_pos", "grid_compare", "grid_pt_joint"):
         assert (out / f"{png}.png").stat().st_size > 1000, png
         assert f"]({png}.png)" in text
     results = json.loads((out / "results.json").read_text())
-    assert set(results["recon"]["models"]) == set(tables.RECON_MODELS)
-    assert len(results["recon"]["tests"]) == 3
-    assert set(results["tracking"]["deviation"]) == set(tracking.CONDITIONS)
-    assert "lerobot" in results["versions"] and "rsl-rl-lib" in results["versions"]
+    assert {r["claim"] for r in results["claims"]} == {1, 2, 3, 4, 5, 6}
+    assert {"constant mean", "last known"} <= {t["b"] for t in results["reconstruction_tests"]}
+    printed = capsys.readouterr().out
+    assert "plan: " in printed and "wall time" in printed

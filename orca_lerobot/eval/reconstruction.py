@@ -454,3 +454,287 @@ def describe(result: dict) -> list[str]:
         + "."
     )
     return out
+
+
+# ---------------------------------------------------------------------------------------------- the study over the grid
+# Baselines beside the models: what an RMSE is worth. The constant-mean predictor answers the mean
+# true position of the cell (over its envs and steps: the best constant in hindsight, a generous
+# baseline); the last-known position holds where the cube was placed (the trial's start, and each
+# re-placement after a drop, which moves the cube by more than ``REPLACE_JUMP_M`` in one step).
+BASELINES = ("constant mean", "last known")
+REPLACE_JUMP_M = 0.025
+RECON_CONDITIONS = ("nominal", "cube_45", "cube_50", "cube_60", "cube_65", "pushes")
+
+
+def constant_mean(truth: np.ndarray) -> np.ndarray:
+    """(S, N, 3) -> the mean position over steps and envs, at every step and env."""
+    return np.broadcast_to(truth.reshape(-1, truth.shape[-1]).mean(0), truth.shape).copy()
+
+
+def last_known(truth: np.ndarray, jump_m: float = REPLACE_JUMP_M) -> np.ndarray:
+    """(S, N, 3) -> the position at the last placement (step 0, or a one-step jump > ``jump_m``), held."""
+    out = np.empty_like(truth)
+    held = truth[0].copy()
+    out[0] = held
+    for t in range(1, len(truth)):
+        moved = np.linalg.norm(truth[t] - truth[t - 1], axis=-1) > jump_m
+        held[moved] = truth[t][moved]
+        out[t] = held
+    return out
+
+
+def study_key(models: Mapping[str, Path], driver: Path | None, protocol, extra: dict) -> str:
+    import dataclasses
+    import hashlib
+    import json
+
+    from orca_lerobot.eval import cache
+
+    spec = {
+        "models": {k: cache.fingerprint(v) for k, v in models.items()},
+        "driver": cache.fingerprint(driver) if driver is not None else None,
+        "code": cache.code_fingerprint(),
+        **dataclasses.asdict(protocol),
+        **extra,
+    }
+    return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:20]
+
+
+def run_condition(
+    models: Mapping[str, str],
+    condition: str,
+    envs: int,
+    seconds: float,
+    seed: int,
+    speed: float,
+    cache_dir: str,
+    driver: str | None = None,
+    plot_env: int = PAPER_ENV,
+) -> dict:
+    """One grid condition of the study, every model observing the same rollout; the numbers (per-env
+    object RMSE of the models and the baselines, per-axis and per-joint RMSE, one env's trajectory),
+    cached in ``<cache_dir>/reconstruction/`` by the models' weights, the cell and the code."""
+    import dataclasses
+    import json
+    import os
+
+    import torch
+
+    from orca_lerobot.eval.conditions import sim_config
+    from orca_lerobot.protocol import EvalProtocol
+    from orca_lerobot.rollout.load import load_policy
+
+    protocol = EvalProtocol(trials=envs, seconds=seconds, seed=seed, speed=speed, condition=condition)
+    paths = {k: Path(v) for k, v in models.items()}
+    drv = Path(driver) if driver else None
+    key = study_key(paths, drv, protocol, {"plot_env": plot_env, "jump": REPLACE_JUMP_M})
+    path = Path(cache_dir) / "reconstruction" / f"{condition}_{key}.json"
+    if path.is_file():
+        try:
+            return json.loads(path.read_text())
+        except json.JSONDecodeError:
+            pass
+    torch.set_num_threads(1)
+    t0 = time.perf_counter()
+    loaded = {name: load_reconstructing(p) for name, p in paths.items()}
+    drive = load_policy(drv) if drv is not None else next(iter(loaded.values()))
+    obs = ObservingPolicy(drive, loaded)
+    metrics = run_trials(obs, sim_config(protocol, nthread=1), name=str(drv or next(iter(paths.values()))))
+    truth, pred = obs.arrays()
+    true_pos = truth["object_pos"]
+    predictions = {name: p["object_pos"] for name, p in pred.items()}
+    predictions |= {"constant mean": constant_mean(true_pos), "last known": last_known(true_pos)}
+    env = min(plot_env, envs - 1)
+    out = {
+        "condition": condition,
+        "protocol": dataclasses.asdict(protocol),
+        "models": list(models),
+        "driver": str(drv) if drv else next(iter(models)),
+        "driver_drops": metrics["dc"],
+        "object_total_mm": {},
+        "object_axis_mm": {},
+        "joint_pos_rad": {},
+        "joint_vel_rad_s": {},
+        "input_pos_rad": {},
+        "sensor_source": {},
+        "trajectory": {"env": env, "truth_mm": (true_pos[:, env] * 1000).round(2).tolist()},
+    }
+    for name, p in predictions.items():
+        r = position_rmse_mm(p, true_pos)
+        out["object_total_mm"][name] = r["total"].round(4).tolist()
+        out["object_axis_mm"][name] = r["axis"].round(4).tolist()
+        out["trajectory"][f"{name}_mm"] = (p[:, env] * 1000).round(2).tolist()
+    for name, m in loaded.items():
+        src = m.policy.config.sensor_source
+        out["sensor_source"][name] = src
+        out["joint_pos_rad"][name] = rmse(pred[name]["joint_pos"] - truth["joint_pos_clean"]).mean(0).round(5).tolist()
+        out["joint_vel_rad_s"][name] = (
+            rmse(pred[name]["joint_vel"] - truth["joint_vel_clean"]).mean(0).round(5).tolist()
+        )
+        out["input_pos_rad"][name] = rmse(truth[f"{src}_pos"] - truth["joint_pos_clean"]).mean(0).round(5).tolist()
+    out["wall_s"] = round(time.perf_counter() - t0, 2)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(f".{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(out, allow_nan=False) + "\n")
+    os.replace(tmp, path)
+    return out
+
+
+def study_tests(per_condition: Mapping[str, dict]) -> list[dict]:
+    """Paired (condition, env) tests of object RMSE pooled over the conditions: every model pair
+    and each model against each baseline (Wilcoxon signed-rank, Bonferroni over these tests)."""
+    from orca_lerobot.eval.stats import bonferroni as bonf
+    from orca_lerobot.eval.stats import compare_paired
+
+    runs = [r for r in per_condition.values() if r]
+    if not runs:
+        return []
+    names = list(runs[0]["object_total_mm"])
+    pooled = {n: np.concatenate([r["object_total_mm"][n] for r in runs]) for n in names}
+    models = [n for n in names if n not in BASELINES]
+    pairs = list(itertools.combinations(models, 2)) + [(m, b) for m in models for b in BASELINES]
+    out = []
+    for a, b in pairs:
+        c = compare_paired(pooled[a], pooled[b])
+        out.append(
+            {
+                "a": a,
+                "b": b,
+                "mean_a": float(np.mean(pooled[a])),
+                "mean_b": float(np.mean(pooled[b])),
+                "diff": c.diff.to_json(),
+                "effect_r": c.effect,
+                "p": c.p,
+                "p_bonferroni": bonf(c.p, len(pairs)),
+                "n": c.n_a,
+            }
+        )
+    return out
+
+
+def study_markdown(per_condition: Mapping[str, dict], tests: list[dict]) -> str:
+    """Object RMSE (mean [95% interval] over envs) per condition for the models and the baselines,
+    the paper's numbers beside, the pooled tests, and the sentences the numbers say."""
+    from orca_lerobot.eval.stats import bootstrap_ci, fmt_ci
+
+    runs = {c: r for c, r in per_condition.items() if r}
+    if not runs:
+        return "Not run."
+    names = list(next(iter(runs.values()))["object_total_mm"])
+    lines = ["| Condition | " + " | ".join(names) + " |", "|---" * (1 + len(names)) + "|"]
+    for cond, r in runs.items():
+        cells = [fmt_ci(bootstrap_ci(r["object_total_mm"][n]).to_json()) for n in names]
+        lines.append(f"| {cond} | " + " | ".join(cells) + " |")
+    paper_cells = [_paper_total(n) if n in paper.RECON_RMSE_MM else "—" for n in names]
+    lines.append("| paper (simulation, 32 envs) | " + " | ".join(paper_cells) + " |")
+    lines += [
+        "",
+        "| A vs B (pooled over conditions and envs) | A mm | B mm | diff A−B [95%] | r | p (Bonferroni) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for t in tests:
+        r = "n/a" if not np.isfinite(t["effect_r"]) else f"{t['effect_r']:+.2f}"
+        lines.append(
+            f"| {t['a']} vs {t['b']} | {t['mean_a']:.2f} | {t['mean_b']:.2f} | {fmt_ci(t['diff'])} | {r} | "
+            f"{_fmt_p(t['p_bonferroni'])} |"
+        )
+    lines += ["", *(f"- {s}" for s in study_describe(runs, tests))]
+    return "\n".join(lines)
+
+
+def study_describe(runs: Mapping[str, dict], tests: list[dict]) -> list[str]:
+    out = []
+    means = {}
+    for r in runs.values():
+        for n, v in r["object_total_mm"].items():
+            means.setdefault(n, []).append(np.mean(v))
+    pooled = {n: float(np.mean(v)) for n, v in means.items()}
+    order = sorted(pooled, key=pooled.get)
+    out.append(
+        f"Mean object-position RMSE over {len(runs)} condition(s), lowest first: "
+        + " < ".join(f"{n} ({pooled[n]:.2f} mm)" for n in order)
+        + "."
+    )
+    for t in tests:
+        if t["b"] not in BASELINES:
+            continue
+        sig = np.isfinite(t["p_bonferroni"]) and t["p_bonferroni"] < 0.05
+        if t["mean_a"] < t["mean_b"] and sig:
+            word = "beats"
+        elif t["mean_a"] > t["mean_b"] and sig:
+            word = "is worse than"
+        else:
+            word = "is not distinguishable from"
+        out.append(
+            f"{t['a']} {word} the {t['b']} baseline ({t['mean_a']:.2f} vs {t['mean_b']:.2f} mm, "
+            f"p = {_fmt_p(t['p_bonferroni'])} after Bonferroni)."
+        )
+    return out
+
+
+def plot_study_bars(per_condition: Mapping[str, dict], path: Path) -> Path:
+    """Object RMSE per condition, models and baselines side by side (mean and 95% interval over envs)."""
+    from orca_lerobot.eval.stats import bootstrap_ci
+
+    plt = _plt()
+    runs = {c: r for c, r in per_condition.items() if r}
+    names = list(next(iter(runs.values()))["object_total_mm"])
+    width = 0.8 / len(names)
+    fig, ax = plt.subplots(figsize=(max(8, 1.6 * len(runs)), 4.5))
+    for i, n in enumerate(names):
+        cis = [bootstrap_ci(r["object_total_mm"][n]) for r in runs.values()]
+        m = np.array([c.mean for c in cis])
+        err = np.array([[c.mean - c.lo for c in cis], [c.hi - c.mean for c in cis]])
+        x = np.arange(len(runs)) + (i - (len(names) - 1) / 2) * width
+        hatch = "//" if n in BASELINES else None
+        color = "lightgray" if n == "constant mean" else "darkgray" if n == "last known" else _color(n, i)
+        ax.bar(x, m, width, yerr=err, capsize=2, color=color, hatch=hatch, label=n, edgecolor="k", lw=0.3)
+    ax.set_xticks(np.arange(len(runs)), list(runs), rotation=20)
+    ax.set_ylabel("object position RMSE (mm)")
+    ax.set_title("Object position reconstruction over the grid: models and baselines (simulation)")
+    ax.legend(fontsize=8, ncol=len(names))
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_study_trajectory(run: dict, path: Path) -> Path:
+    """The paper's figure: one env, x / y / z over time, ground truth and each model (the baselines dashed)."""
+    from orca_lerobot.sim.model import CONTROL_DT
+
+    plt = _plt()
+    tr = run["trajectory"]
+    truth = np.asarray(tr["truth_mm"])
+    t = np.arange(len(truth)) * CONTROL_DT
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for k, ax in enumerate(axes):
+        ax.plot(t, truth[:, k], color="black", lw=1.6, label="ground truth")
+        for i, name in enumerate(run["object_total_mm"]):
+            y = np.asarray(tr[f"{name}_mm"])[:, k]
+            if name in BASELINES:
+                ax.plot(t, y, color="gray", lw=0.8, ls="--" if name == "last known" else ":", label=name)
+            else:
+                ax.plot(t, y, color=_color(name, i), lw=1.0, label=name)
+        ax.set_ylabel(f"{AXES[k]} (mm)")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize=7, ncol=3)
+    axes[0].set_title(f"Object position reconstruction, env {tr['env']}, {run['condition']} (simulation)")
+    axes[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_study_joint_heatmap(run: dict, path: Path) -> Path:
+    """Models x joints, clean joint position / velocity RMSE, from one condition's record."""
+    summary = {
+        n: {
+            "joint_pos_rad": np.asarray(run["joint_pos_rad"][n]),
+            "joint_vel_rad_s": np.asarray(run["joint_vel_rad_s"][n]),
+        }
+        for n in run["joint_pos_rad"]
+    }
+    return plot_joint_heatmap(summary, path)

@@ -218,3 +218,82 @@ def describe(result: dict) -> list[str]:
             f" ({', '.join(rising) or 'none'}); over all finger joints {a:.2f}° ({first}) vs {b:.2f}° ({last})."
         )
     return out
+
+
+def per_env_deviation(data: dict[str, dict[str, np.ndarray]], source: str = "joint sensor") -> dict[str, list[float]]:
+    """{condition: per-env RMSE (deg) of the source's reading minus the command over all finger joints}:
+    the blocks of claim 6's trend test (env i is seeded alike in every condition)."""
+    fingers = [i for i, j in enumerate(hand.JOINTS) if j.group != "wrist"]
+    key = SOURCES[source]
+    out = {}
+    for cond, d in data.items():
+        err = np.rad2deg(d[key][..., fingers] - d["prev_command"][..., fingers])  # (S, N, J)
+        out[cond] = np.sqrt(np.mean(err**2, axis=(0, 2))).round(5).tolist()
+    return out
+
+
+def run_study(
+    out_dir: str,
+    cache_dir: str,
+    policy_dir: str | None = None,
+    envs: int = 8,
+    seconds: float = 20.0,
+    seed: int = PROTOCOL.seed,
+    speed: float = PROTOCOL.speed,
+) -> dict:
+    """The study through the cache (``<cache_dir>/tracking/<key>.json``: the driver's weights or the
+    sweep, the budget, the code); the scatter figures are drawn when it runs (or when absent)."""
+    import hashlib
+    import os
+
+    from orca_lerobot.eval import cache
+
+    spec = {
+        "driver": cache.fingerprint(policy_dir) if policy_dir else "sweep",
+        "envs": envs,
+        "seconds": seconds,
+        "seed": seed,
+        "speed": speed,
+        "code": cache.code_fingerprint(),
+    }
+    key = hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:20]
+    path = Path(cache_dir) / "tracking" / f"{key}.json"
+    out = Path(out_dir)
+    figures_there = all(
+        (out / f"tracking_{k}.png").is_file() for s, k in SOURCES.items() if k != "privileged.joint_pos"
+    )
+    if path.is_file() and figures_there:
+        try:
+            return json.loads(path.read_text())
+        except json.JSONDecodeError:
+            pass
+    import torch
+
+    from orca_lerobot.rollout.load import load_policy
+
+    torch.set_num_threads(1)
+    t0 = time.perf_counter()
+    policy = load_policy(policy_dir) if policy_dir else SweepPolicy()
+    data = {c: record(mm, policy, envs, seconds, seed, speed, False) for c, mm in CONDITIONS.items()}
+    out.mkdir(parents=True, exist_ok=True)
+    figures = {
+        src: str(plot_scatter(data, key, src, out / f"tracking_{key}.png"))
+        for src, key in SOURCES.items()
+        if key != "privileged.joint_pos"
+    }
+    result = {
+        "driver": policy_dir or "scripted sweep (amplitude 0.4 half ROM, 4 s period)",
+        "envs": envs,
+        "seconds": seconds,
+        "seed": seed,
+        "speed": speed,
+        "deviation": score(data),
+        "per_env_deviation_deg": {src: per_env_deviation(data, src) for src in SOURCES},
+        "figures": figures,
+        "wall_s": round(time.perf_counter() - t0, 2),
+    }
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(f".{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(result, indent=1) + "\n")
+    os.replace(tmp, path)
+    return result

@@ -3,6 +3,9 @@ import os
 # Tests share two cores with whatever else runs; keep each test single-threaded.
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
+# MuJoCo picks its GL backend when first imported, and some test modules import it before
+# orca_lerobot (which sets this default): headless EGL for every test that renders.
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 import pytest  # noqa: E402
 

@@ -10,6 +10,7 @@ says so instead of showing a picture.
 
 from __future__ import annotations
 
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -21,21 +22,37 @@ class NoGLError(RuntimeError):
     """No OpenGL backend for offscreen rendering on this machine."""
 
 
+_PROBE = """
+import mujoco
+m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='.1'/></worldbody></mujoco>")
+r = mujoco.Renderer(m, 8, 8)
+r.update_scene(mujoco.MjData(m))
+r.render()
+r.close()
+"""
+
+
+@cache
 def gl_available() -> tuple[bool, str]:
-    """Whether ``mujoco.Renderer`` works here, and the backend or the error."""
+    """Whether ``mujoco.Renderer`` works here, and the backend or the error. Probed in a child
+    process: a broken GL stack can abort the process that tries it (seen with GLFW and no display),
+    and MuJoCo fixes its backend when it is first imported, so the caller's import order must not
+    decide the answer."""
     import os
+    import subprocess
+    import sys
 
-    import mujoco
+    import orca_lerobot  # noqa: F401  (sets MUJOCO_GL's default before the child inherits it)
 
+    backend = os.environ.get("MUJOCO_GL", "")
     try:
-        m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='.1'/></worldbody></mujoco>")
-        r = mujoco.Renderer(m, 8, 8)
-        r.update_scene(mujoco.MjData(m))
-        r.render()
-        r.close()
-    except Exception as exc:  # the GL stack raises many kinds (FatalError, OpenGL errors, ImportError)
-        return False, f"MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r}: {type(exc).__name__}: {exc}"
-    return True, os.environ.get("MUJOCO_GL", "default")
+        run = subprocess.run([sys.executable, "-c", _PROBE], capture_output=True, text=True, timeout=60)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return False, f"MUJOCO_GL={backend!r}: {type(exc).__name__}: {exc}"
+    if run.returncode != 0:
+        last = (run.stderr.strip().splitlines() or [f"exit status {run.returncode}"])[-1]
+        return False, f"MUJOCO_GL={backend!r}: {last}"
+    return True, backend or "default"
 
 
 def _camera(model, data):

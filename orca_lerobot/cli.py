@@ -68,10 +68,6 @@ def cmd_collect(args: argparse.Namespace, rest: list[str]) -> None:
     from orca_lerobot.rollout.collect import CollectConfig, collect
 
     result = collect(_parse(CollectConfig, args.config, rest), command=args.command_line)
-    if result["interrupted"]:
-        from orca_lerobot.data.interrupt import ignore_stop_signals
-
-        ignore_stop_signals()  # asked to stop, and stopping: more Ctrl-C must not break the exit
     print(json.dumps(result))
     if result["interrupted"]:
         raise SystemExit(

@@ -40,14 +40,10 @@ class StopSignals:
         return self
 
     def __exit__(self, *exc) -> None:
+        """Restore the handlers; after a stop request keep ignoring the signals instead, so that a
+        further Ctrl-C cannot land between this exit and the process's end (it raised inside
+        the dataset writer's ``__del__``, seen under load)."""
         for s, handler in self._saved.items():
-            signal.signal(s, handler)
+            signal.signal(s, signal.SIG_IGN if self.received is not None else handler)
         self._saved.clear()
 
-
-def ignore_stop_signals() -> None:
-    """For a process that stops because it was asked to: further SIGINT/SIGTERM would only raise
-    inside the interpreter's exit (atexit callbacks of tqdm, tempfile ...)."""
-    if threading.current_thread() is threading.main_thread():
-        for s in STOP_SIGNALS:
-            signal.signal(s, signal.SIG_IGN)

@@ -29,8 +29,9 @@ joint_name_map:
   right_thumb_dip: thumb_dip
 time_source: log # log: the recorder's clock, shared by all topics; header: each publisher's header.stamp
 max_gap_s: 0.25 # a topic silent for longer than this is refused
-speed: 1.5 # omega* about z in rad/s, signed: observation.goal and the task string
-target: [-0.01, 0.015, 0.052308] # p* in m: the simulation's target for the 55 mm cube
+# speed (omega* about z, rad/s, signed) and target (p*, m) default to the evaluation protocol's
+# command and the task's p* for its cube (orca_lerobot/protocol.py, orca_lerobot/constants.py);
+# set them here when the logged hand ran another command.
 episode_seconds: null # null: one episode per bag; a number splits bags into episodes of at most this long
 # Finite but impossible values are refused, naming key, joint and time (orca_lerobot/data/bounds.py):
 bounds:

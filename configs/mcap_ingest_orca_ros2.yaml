@@ -19,8 +19,6 @@ command_joint_order: [thumb_mcp, thumb_abd, thumb_pip, thumb_dip, index_abd, ind
 joint_name_map: {} # orca-core's joint names are the project's
 time_source: log # the command array has no header: the recorder's clock for every topic
 max_gap_s: 0.25
-speed: 1.5
-target: [-0.01, 0.015, 0.052308]
 episode_seconds: null
 bounds:
   rom_margin_rad: 0.35

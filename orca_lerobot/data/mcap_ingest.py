@@ -36,8 +36,10 @@ from pathlib import Path
 import numpy as np
 
 from orca_lerobot import hand, schema
+from orca_lerobot.constants import target_position
 from orca_lerobot.data.bounds import ValueBounds, check_values, describe
 from orca_lerobot.messages import capped
+from orca_lerobot.protocol import PROTOCOL
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
 POSE_STAMPED = "geometry_msgs/msg/PoseStamped"
@@ -104,8 +106,9 @@ class McapIngestConfig:
     # "header": header.stamp, the publisher's time (several clocks, sometimes left at zero).
     time_source: str = "log"
     max_gap_s: float = 0.25  # a topic silent for longer is refused: a held value would be stale
-    speed: float = 1.5  # omega* about z (rad/s, signed): observation.goal and the task string
-    target: list[float] = field(default_factory=lambda: [-0.01, 0.015, 0.052308])  # p* (m), sim's for 55 mm
+    speed: float = PROTOCOL.speed  # omega* about z (rad/s, signed): observation.goal and the task string
+    # p* (m): the task's for the protocol's cube
+    target: list[float] = field(default_factory=lambda: target_position(PROTOCOL.cube_size_mm).tolist())
     episode_seconds: float | None = None  # split a bag into episodes of at most this long; None: one per bag
     bounds: ValueBounds = field(default_factory=ValueBounds)  # finite but impossible values (data/bounds.py)
     # The joints of a float64_multiarray command, in array order (project names, all 17).

@@ -67,7 +67,7 @@ def plot_learning_curve(csv_path: Path, png: Path) -> Path:
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.4))
     a.plot(minutes, [float(r["eval_rpm"]) for r in rows], marker=".")
     a.set_xlabel("wall minutes (2 CPU cores)")
-    a.set_ylabel("eval RPM (+1.5 rad/s, 55 mm)")
+    a.set_ylabel(f"eval RPM (+{PROTOCOL.speed:g} rad/s, {PROTOCOL.cube_size_mm:g} mm)")
     b.plot(
         [int(r["env_steps"]) / 1e6 for r in rows], [float(r["eval_dfsr"]) for r in rows], marker=".", color="tab:green"
     )

@@ -46,4 +46,3 @@ class StopSignals:
         for s, handler in self._saved.items():
             signal.signal(s, signal.SIG_IGN if self.received is not None else handler)
         self._saved.clear()
-

@@ -1,13 +1,14 @@
 """How well each PT encoder reconstructs what it never sees: the cube's position and the clean joint state.
 
-Protocol (the paper's Fig. 5-6, in simulation): N envs (default 32) in trial mode for S seconds,
-seeded ``seed + env``.  One policy drives (by default the first model, the Transformer); every
-model reads the same observations with its own per-env window and reports its reconstruction
-heads each step, so all models are scored on identical states and the comparison is paired by env.
-Per env: RMSE over time of each axis of the object position, and of the position error's norm
-(total = sqrt(mean_t |p_hat - p|^2)), in mm; per joint: RMSE of clean position (rad) and velocity
-(rad/s).  Across envs: mean +- std, paired t-tests (scipy.stats.ttest_rel) between every pair of
-models with Bonferroni correction, and Cohen's d for paired samples (mean diff / std diff).
+Protocol (the paper's Fig. 5-6, in simulation), per grid condition (``RECON_CONDITIONS``): N envs
+in trial mode for S seconds. One policy drives (by default the first model, the Transformer);
+every model reads the same observations with its own per-env window and reports its
+reconstruction heads each step, so all models are scored on identical states and the comparison
+is paired by env. Per env: RMSE over time of each axis of the object position, and of the position
+error's norm (total = sqrt(mean_t |p_hat - p|^2)), in mm, for the models and two baselines (the
+constant mean and the last known placement); per joint: RMSE of clean position (rad) and velocity
+(rad/s). Across conditions: paired Wilcoxon tests of the pooled (condition, env) RMSEs with
+Bonferroni correction (``study_tests``). Each condition is cached (``run_condition``).
 """
 
 from __future__ import annotations
@@ -24,8 +25,7 @@ from tensordict import TensorDict
 from orca_lerobot import hand
 from orca_lerobot.eval import paper
 from orca_lerobot.eval.stats import bonferroni
-from orca_lerobot.protocol import PROTOCOL
-from orca_lerobot.rollout.trials import BatchPolicy, run_trials, trial_sim_config
+from orca_lerobot.rollout.trials import BatchPolicy, run_trials
 
 AXES = ("x", "y", "z")
 GROUP_LABELS = {"wrist": "Wrist", "abd": "ABD", "mcp": "MCP", "pip": "PIP", "dip": "DIP"}
@@ -75,10 +75,6 @@ def pairwise_tests(per_env: Mapping[str, np.ndarray]) -> list[dict]:
         out.append({"a": a, "b": b, "mean_diff": diff, "t": t, "p": p, "p_bonferroni": p_adj, "cohens_d": d})
         out[-1]["stars"] = stars(p_adj)
     return out
-
-
-def mean_std(x: np.ndarray, axis: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    return np.mean(x, axis=axis), np.std(x, axis=axis)
 
 
 # ---------------------------------------------------------------------------------------------- rollout
@@ -132,121 +128,6 @@ def load_reconstructing(path: Path):
     return policy
 
 
-def rollout(
-    models: Mapping[str, Path],
-    envs: int = paper.RECON_ENVS,
-    seconds: float = 20.0,
-    cube_mm: float = PROTOCOL.cube_size_mm,
-    seed: int = PROTOCOL.seed,
-    speed: float = PROTOCOL.speed,
-    driver: Path | None = None,
-    progress: bool = True,
-) -> dict:
-    """Run the batched sim with every model observing; truth and predictions per step."""
-    import torch
-
-    from orca_lerobot.rollout.load import load_policy
-
-    torch.set_num_threads(1)
-    loaded = {name: load_reconstructing(Path(p)) for name, p in models.items()}
-    drive = load_policy(driver) if driver is not None else next(iter(loaded.values()))
-    obs = ObservingPolicy(drive, loaded)
-    metrics = run_trials(obs, trial_sim_config(cube_mm, envs, seconds, seed, speed, nthread=1), progress=progress)
-    truth, pred = obs.arrays()
-    sources = {name: m.policy.config.sensor_source for name, m in loaded.items()}
-    driver_name = str(driver) if driver is not None else next(iter(models))
-    return {"truth": truth, "pred": pred, "sources": sources, "driver": driver_name, "driver_metrics": metrics}
-
-
-# ---------------------------------------------------------------------------------------------- summary
-def summarize(run: dict) -> dict:
-    """Per model: object RMSE per env (total, per axis), per-joint RMSE (mean over envs), input RMSE."""
-    truth, out = run["truth"], {}
-    for name, p in run["pred"].items():
-        obj = position_rmse_mm(p["object_pos"], truth["object_pos"])
-        jp = rmse(p["joint_pos"] - truth["joint_pos_clean"])  # (N, 17)
-        jv = rmse(p["joint_vel"] - truth["joint_vel_clean"])
-        src = run["sources"][name]
-        ip = rmse(truth[f"{src}_pos"] - truth["joint_pos_clean"])
-        iv = rmse(truth[f"{src}_vel"] - truth["joint_vel_clean"])
-        out[name] = {
-            "sensor_source": src,
-            "object_total_mm": obj["total"],
-            "object_axis_mm": obj["axis"],
-            "joint_pos_rad": jp.mean(0),
-            "joint_vel_rad_s": jv.mean(0),
-            "input_pos_rad": ip.mean(0),
-            "input_vel_rad_s": iv.mean(0),
-        }
-    return out
-
-
-def group_means(per_joint: np.ndarray) -> dict[str, float]:
-    return {g: float(np.mean(per_joint[hand.group_indices(g)])) for g in hand.GROUPS}
-
-
-def to_json(summary: dict, tests: list[dict]) -> dict:
-    """Numbers for results.json: per-env RMSE lists, means, per-joint RMSE, the tests."""
-    out = {}
-    for name, s in summary.items():
-        tot_m, tot_s = mean_std(s["object_total_mm"])
-        ax_m, ax_s = mean_std(s["object_axis_mm"])
-        out[name] = {
-            "sensor_source": s["sensor_source"],
-            "object_total_mm": {"mean": float(tot_m), "std": float(tot_s), "per_env": s["object_total_mm"].tolist()},
-            "object_axis_mm": {a: {"mean": float(ax_m[i]), "std": float(ax_s[i])} for i, a in enumerate(AXES)},
-            "joint_pos_rad": dict(zip(hand.JOINT_NAMES, s["joint_pos_rad"].round(5).tolist(), strict=True)),
-            "joint_vel_rad_s": dict(zip(hand.JOINT_NAMES, s["joint_vel_rad_s"].round(5).tolist(), strict=True)),
-            "joint_pos_mean_rad": float(s["joint_pos_rad"].mean()),
-            "joint_vel_mean_rad_s": float(s["joint_vel_rad_s"].mean()),
-            "input_pos_mean_rad": float(s["input_pos_rad"].mean()),
-            "input_vel_mean_rad_s": float(s["input_vel_rad_s"].mean()),
-        }
-    return {"models": out, "tests": tests}
-
-
-def evaluate(
-    models: Mapping[str, Path],
-    out_dir: Path,
-    envs: int = paper.RECON_ENVS,
-    seconds: float = 20.0,
-    cube_mm: float = PROTOCOL.cube_size_mm,
-    seed: int = PROTOCOL.seed,
-    speed: float = PROTOCOL.speed,
-    driver: Path | None = None,
-    progress: bool = True,
-) -> dict:
-    """Roll out, score, test, plot.  Returns the numbers, markdown and figure paths."""
-    t0 = time.perf_counter()
-    run = rollout(models, envs, seconds, cube_mm, seed, speed, driver, progress)
-    summary = summarize(run)
-    tests = pairwise_tests({n: s["object_total_mm"] for n, s in summary.items()}) if len(summary) > 1 else []
-    out_dir.mkdir(parents=True, exist_ok=True)
-    env = min(PAPER_ENV, envs - 1)
-    figures = {
-        "tracking": plot_object_tracking(run, env, out_dir / "recon_xyz.png"),
-        "bars": plot_rmse_bars(summary, tests, out_dir / "recon_bar.png"),
-        "heatmap": plot_joint_heatmap(summary, out_dir / "joint_heatmap.png"),
-    }
-    result = to_json(summary, tests)
-    result.update(
-        {
-            "envs": envs,
-            "seconds": seconds,
-            "cube_mm": cube_mm,
-            "seed": seed,
-            "speed": speed,
-            "driver": run["driver"],
-            "driver_drops": run["driver_metrics"]["dc"],
-            "plot_env": env,
-            "figures": {k: str(v) for k, v in figures.items()},
-            "wall_s": round(time.perf_counter() - t0, 2),
-        }
-    )
-    result["markdown"] = markdown(result)
-    return result
-
-
 # ---------------------------------------------------------------------------------------------- figures
 def _plt():
     import matplotlib
@@ -262,62 +143,6 @@ MODEL_COLORS = {"Transformer": "tab:orange", "MLP": "tab:blue", "LSTM": "tab:gre
 
 def _color(name: str, i: int) -> str:
     return MODEL_COLORS.get(name, f"C{i + 3}")
-
-
-def plot_object_tracking(run: dict, env: int, path: Path) -> Path:
-    """Truth (black) vs each model's reconstruction, x / y / z, for one representative env."""
-    from orca_lerobot.sim.model import CONTROL_DT
-
-    plt = _plt()
-    truth = run["truth"]["object_pos"][:, env] * 1000.0
-    t = np.arange(len(truth)) * CONTROL_DT
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
-    for k, ax in enumerate(axes):
-        ax.plot(t, truth[:, k], color="black", lw=1.6, label="ground truth")
-        for i, (name, p) in enumerate(run["pred"].items()):
-            ax.plot(t, p["object_pos"][:, env, k] * 1000.0, color=_color(name, i), lw=1.0, label=name)
-        ax.set_ylabel(f"{AXES[k]} (mm)")
-        ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper right", fontsize=8, ncol=4)
-    axes[0].set_title(f"Object position reconstruction, env {env} (simulation)")
-    axes[-1].set_xlabel("time (s)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
-
-
-def plot_rmse_bars(summary: dict, tests: list[dict], path: Path) -> Path:
-    """RMSE per axis and total, mean +- std over envs; stars: Bonferroni-corrected paired t-test vs the first model."""
-    plt = _plt()
-    names = list(summary)
-    groups = [*(a.upper() for a in AXES), "Total"]
-    width = 0.8 / max(1, len(names))
-    fig, ax = plt.subplots(figsize=(8, 4.5))
-    tops = {}
-    for i, name in enumerate(names):
-        s = summary[name]
-        vals = np.column_stack([s["object_axis_mm"], s["object_total_mm"]])
-        m, sd = mean_std(vals)
-        x = np.arange(len(groups)) + (i - (len(names) - 1) / 2) * width
-        ax.bar(x, m, width, yerr=sd, capsize=3, color=_color(name, i), label=name)
-        tops[name] = (x[-1], m[-1] + sd[-1])
-    ref = names[0]
-    for tst in tests:
-        if ref not in (tst["a"], tst["b"]):
-            continue
-        other = tst["b"] if tst["a"] == ref else tst["a"]
-        x, y = tops[other]
-        ax.annotate(tst["stars"], (x, y), ha="center", va="bottom", fontsize=10)
-    ax.set_xticks(np.arange(len(groups)), groups)
-    ax.set_ylabel("RMSE (mm)")
-    ax.set_title(f"Object position RMSE over {len(summary[ref]['object_total_mm'])} envs (stars: vs {ref})")
-    ax.legend(fontsize=8)
-    ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
 
 
 def _joint_ticks() -> list[str]:
@@ -353,10 +178,6 @@ def plot_joint_heatmap(summary: dict, path: Path) -> Path:
 
 
 # ---------------------------------------------------------------------------------------------- markdown
-def _ms(d: dict) -> str:
-    return f"{d['mean']:.2f} ± {d['std']:.2f}"
-
-
 def _paper_total(name: str) -> str:
     m = paper.RECON_RMSE_MM.get(name)
     return f"{m[0]:g} ± {m[1]:g}" if m else "—"
@@ -364,54 +185,6 @@ def _paper_total(name: str) -> str:
 
 def _fmt_p(p: float) -> str:
     return "n/a" if not np.isfinite(p) else f"{p:.2e}" if p < 1e-3 else f"{p:.3f}"
-
-
-def markdown(result: dict) -> str:
-    """Tables (ours vs the paper's simulation numbers) and the comparison text, from the numbers."""
-    models = result["models"]
-    lines = [
-        "| Model | Source | Total RMSE (mm) | X (mm) | Y (mm) | Z (mm) |",
-        "|---|---|---|---|---|---|",
-    ]
-    for name, m in models.items():
-        ax = m["object_axis_mm"]
-        lines.append(
-            f"| **{name}** | ours, simulation ({m['sensor_source']}) | {_ms(m['object_total_mm'])} | "
-            f"{_ms(ax['x'])} | {_ms(ax['y'])} | {_ms(ax['z'])} |"
-        )
-        px = paper.RECON_AXIS_MM["x"].get(name)
-        lines.append(f"| | paper, simulation | {_paper_total(name)} | {'—' if px is None else f'{px:g}'} | — | — |")
-    lines += [
-        "",
-        "| Comparison | mean diff (mm) | t | p (raw) | p (Bonferroni) | Cohen's d | |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for t in result["tests"]:
-        lines.append(
-            f"| {t['a']} vs {t['b']} | {t['mean_diff']:+.2f} | {t['t']:.2f} | {_fmt_p(t['p'])} | "
-            f"{_fmt_p(t['p_bonferroni'])} | {t['cohens_d']:+.2f} | {t['stars']} |"
-        )
-    lines += [
-        "",
-        "| Model | joint pos RMSE (rad) | joint vel RMSE (rad/s) | its input's pos / vel RMSE | paper pos / vel |",
-    ]
-    lines.append("|---|---|---|---|---|")
-    for name, m in models.items():
-        pp = paper.JOINT_RMSE.get(name)
-        lines.append(
-            f"| {name} | {m['joint_pos_mean_rad']:.3f} | {m['joint_vel_mean_rad_s']:.3f} | "
-            f"{m['input_pos_mean_rad']:.3f} / {m['input_vel_mean_rad_s']:.3f} | "
-            f"{'—' if pp is None else f'{pp["pos"]:.3f} / {pp["vel"]:.3f}'} |"
-        )
-    lines += ["", "Per group (mean over the group's joints, rad | rad/s):", ""]
-    lines.append("| Model | " + " | ".join(GROUP_LABELS[g] for g in hand.GROUPS) + " |")
-    lines.append("|---" * (1 + len(hand.GROUPS)) + "|")
-    for name, m in models.items():
-        gp = group_means(np.array(list(m["joint_pos_rad"].values())))
-        gv = group_means(np.array(list(m["joint_vel_rad_s"].values())))
-        lines.append(f"| {name} | " + " | ".join(f"{gp[g]:.3f} \\| {gv[g]:.3f}" for g in hand.GROUPS) + " |")
-    lines += ["", *(f"- {s}" for s in describe(result))]
-    return "\n".join(lines)
 
 
 def describe(result: dict) -> list[str]:

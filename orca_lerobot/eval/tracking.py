@@ -112,45 +112,6 @@ def score(data: dict[str, dict[str, np.ndarray]]) -> dict:
     return out
 
 
-def evaluate(
-    out_dir: Path,
-    policy_dir: Path | None = None,
-    envs: int = 2,
-    seconds: float = 20.0,
-    seed: int = PROTOCOL.seed,
-    speed: float = PROTOCOL.speed,
-    progress: bool = True,
-) -> dict:
-    """Every condition, scored and plotted; writes tracking.json.  No policy: the scripted sweep."""
-    import torch
-
-    from orca_lerobot.rollout.load import load_policy
-
-    torch.set_num_threads(1)
-    t0 = time.perf_counter()
-    policy = load_policy(policy_dir) if policy_dir is not None else SweepPolicy()
-    data = {c: record(mm, policy, envs, seconds, seed, speed, progress) for c, mm in CONDITIONS.items()}
-    out_dir.mkdir(parents=True, exist_ok=True)
-    figures = {
-        src: str(plot_scatter(data, key, src, out_dir / f"tracking_{key}.png"))
-        for src, key in SOURCES.items()
-        if key != "privileged.joint_pos"
-    }
-    result = {
-        "driver": str(policy_dir) if policy_dir is not None else "scripted sweep (amplitude 0.4 half ROM, 4 s period)",
-        "envs": envs,
-        "seconds": seconds,
-        "seed": seed,
-        "speed": speed,
-        "deviation": score(data),
-        "figures": figures,
-        "wall_s": round(time.perf_counter() - t0, 2),
-    }
-    (out_dir / "tracking.json").write_text(json.dumps(result, indent=2) + "\n")
-    result["markdown"] = markdown(result)
-    return result
-
-
 def plot_scatter(data: dict[str, dict[str, np.ndarray]], key: str, label: str, path: Path) -> Path:
     """Four panels (the paper's joints): command vs reading, a colour per condition, and y = x."""
     import matplotlib

@@ -75,8 +75,7 @@ def git_commit() -> str | None:
 
 
 def cell_key(policy_fp: str, protocol: EvalProtocol) -> str:
-    spec = json.dumps({"policy": policy_fp, "code": code_fingerprint(), **dataclasses.asdict(protocol)}, sort_keys=True)
-    return hashlib.sha256(spec.encode()).hexdigest()[:20]
+    return spec_key({"policy": policy_fp, "code": code_fingerprint(), **dataclasses.asdict(protocol)})
 
 
 def record_path(
@@ -90,6 +89,11 @@ def record_path(
     )
 
 
+def spec_key(spec: dict) -> str:
+    """20 hex digits of sha256 over a record's spec (what made it), keys sorted."""
+    return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:20]
+
+
 def _read(path: Path) -> dict | None:
     try:
         return json.loads(path.read_text())
@@ -97,11 +101,23 @@ def _read(path: Path) -> dict | None:
         return None  # a damaged record is re-evaluated, never trusted
 
 
+def read_record(path: Path) -> dict | None:
+    """The record at ``path``; None when there is none or it is damaged."""
+    return _read(path) if path.is_file() else None
+
+
+def write_record(path: Path, record: dict, indent: int | None = 1) -> None:
+    """Write a record atomically (a killed run leaves no half-written result that looks valid)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(f".{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(record, indent=indent, allow_nan=False) + "\n")
+    os.replace(tmp, path)
+
+
 def load(
     policy_dir: str | Path, protocol: EvalProtocol, cache_dir: Path = CACHE_DIR, name: str | None = None
 ) -> dict | None:
-    path = record_path(policy_dir, protocol, cache_dir, name)
-    return _read(path) if path.is_file() else None
+    return read_record(record_path(policy_dir, protocol, cache_dir, name))
 
 
 def find_by_name(name: str, protocol: EvalProtocol, cache_dir: Path = CACHE_DIR) -> dict | None:
@@ -128,10 +144,7 @@ def store(
     cache_dir: Path = CACHE_DIR,
     name: str | None = None,
 ) -> dict:
-    """Write the record atomically (a killed run leaves no half-written result that looks valid);
-    returns it: the result with the protocol, fingerprints and git commit."""
-    path = record_path(policy_dir, protocol, cache_dir, name)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    """Write the record atomically; returns it: the result with the protocol, fingerprints and git commit."""
     record = {
         **result,
         "protocol": dataclasses.asdict(protocol),
@@ -140,9 +153,7 @@ def store(
         "git_commit": git_commit(),
         "created": round(time.time(), 1),
     }
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(record, indent=1, allow_nan=False) + "\n")
-    os.replace(tmp, path)
+    write_record(record_path(policy_dir, protocol, cache_dir, name), record)
     return record
 
 

@@ -258,8 +258,6 @@ def last_known(truth: np.ndarray, jump_m: float = REPLACE_JUMP_M) -> np.ndarray:
 
 def study_key(models: Mapping[str, Path], driver: Path | None, protocol, extra: dict) -> str:
     import dataclasses
-    import hashlib
-    import json
 
     from orca_lerobot.eval import cache
 
@@ -270,7 +268,7 @@ def study_key(models: Mapping[str, Path], driver: Path | None, protocol, extra: 
         **dataclasses.asdict(protocol),
         **extra,
     }
-    return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:20]
+    return cache.spec_key(spec)
 
 
 def run_condition(
@@ -288,11 +286,10 @@ def run_condition(
     object RMSE of the models and the baselines, per-axis and per-joint RMSE, one env's trajectory),
     cached in ``<cache_dir>/reconstruction/`` by the models' weights, the cell and the code."""
     import dataclasses
-    import json
-    import os
 
     import torch
 
+    from orca_lerobot.eval import cache
     from orca_lerobot.eval.conditions import sim_config
     from orca_lerobot.protocol import EvalProtocol
     from orca_lerobot.rollout.load import load_policy
@@ -302,11 +299,8 @@ def run_condition(
     drv = Path(driver) if driver else None
     key = study_key(paths, drv, protocol, {"plot_env": plot_env, "jump": REPLACE_JUMP_M})
     path = Path(cache_dir) / "reconstruction" / f"{condition}_{key}.json"
-    if path.is_file():
-        try:
-            return json.loads(path.read_text())
-        except json.JSONDecodeError:
-            pass
+    if (cached := cache.read_record(path)) is not None:
+        return cached
     torch.set_num_threads(1)
     t0 = time.perf_counter()
     loaded = {name: load_reconstructing(p) for name, p in paths.items()}
@@ -346,10 +340,7 @@ def run_condition(
         )
         out["input_pos_rad"][name] = rmse(truth[f"{src}_pos"] - truth["joint_pos_clean"]).mean(0).round(5).tolist()
     out["wall_s"] = round(time.perf_counter() - t0, 2)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(f".{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(out, allow_nan=False) + "\n")
-    os.replace(tmp, path)
+    cache.write_record(path, out, indent=None)
     return out
 
 

@@ -14,7 +14,6 @@ as RMSE and mean signed error, for the joint sensor, the motor estimate and the 
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
@@ -204,9 +203,6 @@ def run_study(
 ) -> dict:
     """The study through the cache (``<cache_dir>/tracking/<key>.json``: the driver's weights or the
     sweep, the budget, the code); the scatter figures are drawn when it runs (or when absent)."""
-    import hashlib
-    import os
-
     from orca_lerobot.eval import cache
 
     spec = {
@@ -217,17 +213,13 @@ def run_study(
         "speed": speed,
         "code": cache.code_fingerprint(),
     }
-    key = hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:20]
-    path = Path(cache_dir) / "tracking" / f"{key}.json"
+    path = Path(cache_dir) / "tracking" / f"{cache.spec_key(spec)}.json"
     out = Path(out_dir)
     figures_there = all(
         (out / f"tracking_{k}.png").is_file() for s, k in SOURCES.items() if k != "privileged.joint_pos"
     )
-    if path.is_file() and figures_there:
-        try:
-            return json.loads(path.read_text())
-        except json.JSONDecodeError:
-            pass
+    if figures_there and (cached := cache.read_record(path)) is not None:
+        return cached
     import torch
 
     from orca_lerobot.rollout.load import load_policy
@@ -253,8 +245,5 @@ def run_study(
         "figures": figures,
         "wall_s": round(time.perf_counter() - t0, 2),
     }
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(f".{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(result, indent=1) + "\n")
-    os.replace(tmp, path)
+    cache.write_record(path, result)
     return result

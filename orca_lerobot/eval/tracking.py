@@ -28,6 +28,8 @@ CONDITIONS: dict[str, int | None] = {"no cube": None, "45 mm": 45, "55 mm": 55, 
 JOINTS = ("thumb_mcp", "thumb_pip", "index_mcp", "ring_mcp")  # the paper's panels (a)-(d)
 # schema keys as the gym env names them (schema.env_key)
 SOURCES = {"joint sensor": "joint_pos", "motor estimate": "motor_pos", "true position": "privileged.joint_pos"}
+FIGURE_SOURCES = {src: key for src, key in SOURCES.items() if key != "privileged.joint_pos"}  # one scatter each
+FINGERS = [i for i, j in enumerate(hand.JOINTS) if j.group != "wrist"]
 COLORS = {"no cube": "tab:gray", "45 mm": "tab:blue", "55 mm": "tab:orange", "65 mm": "tab:red"}
 
 
@@ -99,12 +101,11 @@ def record(
 
 def score(data: dict[str, dict[str, np.ndarray]]) -> dict:
     """{condition: {joint: {source: deviation}}} for the paper's four joints and the mean over all finger joints."""
-    fingers = [i for i, j in enumerate(hand.JOINTS) if j.group != "wrist"]
     out: dict = {}
     for cond, d in data.items():
         out[cond] = {}
         for joint in (*JOINTS, "all fingers"):
-            idx = fingers if joint == "all fingers" else [hand.joint_index(joint)]
+            idx = FINGERS if joint == "all fingers" else [hand.joint_index(joint)]
             out[cond][joint] = {
                 src: deviation_deg(d[key][..., idx], d["prev_command"][..., idx]) for src, key in SOURCES.items()
             }
@@ -183,11 +184,10 @@ def describe(result: dict) -> list[str]:
 def per_env_deviation(data: dict[str, dict[str, np.ndarray]], source: str = "joint sensor") -> dict[str, list[float]]:
     """{condition: per-env RMSE (deg) of the source's reading minus the command over all finger joints}:
     the blocks of claim 6's trend test (env i is seeded alike in every condition)."""
-    fingers = [i for i, j in enumerate(hand.JOINTS) if j.group != "wrist"]
     key = SOURCES[source]
     out = {}
     for cond, d in data.items():
-        err = np.rad2deg(d[key][..., fingers] - d["prev_command"][..., fingers])  # (S, N, J)
+        err = np.rad2deg(d[key][..., FINGERS] - d["prev_command"][..., FINGERS])  # (S, N, J)
         out[cond] = np.sqrt(np.mean(err**2, axis=(0, 2))).round(5).tolist()
     return out
 
@@ -215,9 +215,7 @@ def run_study(
     }
     path = Path(cache_dir) / "tracking" / f"{cache.spec_key(spec)}.json"
     out = Path(out_dir)
-    figures_there = all(
-        (out / f"tracking_{k}.png").is_file() for s, k in SOURCES.items() if k != "privileged.joint_pos"
-    )
+    figures_there = all((out / f"tracking_{key}.png").is_file() for key in FIGURE_SOURCES.values())
     if figures_there and (cached := cache.read_record(path)) is not None:
         return cached
     import torch
@@ -230,9 +228,7 @@ def run_study(
     data = {c: record(mm, policy, envs, seconds, seed, speed, False) for c, mm in CONDITIONS.items()}
     out.mkdir(parents=True, exist_ok=True)
     figures = {
-        src: str(plot_scatter(data, key, src, out / f"tracking_{key}.png"))
-        for src, key in SOURCES.items()
-        if key != "privileged.joint_pos"
+        src: str(plot_scatter(data, key, src, out / f"tracking_{key}.png")) for src, key in FIGURE_SOURCES.items()
     }
     result = {
         "driver": policy_dir or "scripted sweep (amplitude 0.4 half ROM, 4 s period)",

@@ -39,7 +39,17 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
 
-from orca_lerobot.eval import claims, filmstrip, grid_figures, paper, reconstruction, runner, tables, tracking  # noqa: E402
+from orca_lerobot.eval import (  # noqa: E402
+    claims,
+    filmstrip,
+    grid_figures,
+    paper,
+    recon_figures,
+    reconstruction,
+    runner,
+    tables,
+    tracking,
+)
 from orca_lerobot.eval.conditions import condition_names  # noqa: E402
 from orca_lerobot.eval.stats import bootstrap_ci, fmt_ci, hierarchical_ci  # noqa: E402
 from orca_lerobot.protocol import PROTOCOL, EvalProtocol  # noqa: E402
@@ -579,10 +589,10 @@ def main(argv: list[str] | None = None) -> Path:
         parts["recon"] = rec
         parts["recon_tests"] = reconstruction.study_tests(rec)
         if rec.get("nominal"):
-            reconstruction.plot_study_trajectory(rec["nominal"], out / "recon_xyz.png")
-            reconstruction.plot_study_joint_heatmap(rec["nominal"], out / "joint_heatmap.png")
+            recon_figures.plot_study_trajectory(rec["nominal"], out / "recon_xyz.png")
+            recon_figures.plot_study_joint_heatmap(rec["nominal"], out / "joint_heatmap.png")
         if any(rec.values()):
-            reconstruction.plot_study_bars(rec, out / "recon_grid.png")
+            recon_figures.plot_study_bars(rec, out / "recon_grid.png")
         parts["tracking"] = done["jobs"].get("tracking")
         parts["pictures"] = done["jobs"].get("pictures")
         have = {n: Path(n) for n in policies if all(res.seeds(n, p) for p in needed(policies, budget)[n])}

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orca_lerobot.eval import paper, reconstruction, tables, tracking
+from orca_lerobot.eval import paper, recon_scores, reconstruction, stats, tables, tracking
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -19,11 +19,11 @@ def test_paired_ttest_detects_a_clear_effect_and_not_noise():
     rng = np.random.default_rng(0)
     b = rng.normal(15.0, 4.0, 32)
     a = b - 2.0 + rng.normal(0.0, 0.5, 32)  # every env 2 mm better, little spread
-    t, p = reconstruction.paired_ttest(a, b)
+    t, p = stats.paired_ttest(a, b)
     d = a - b
     assert t == pytest.approx(d.mean() / (d.std(ddof=1) / np.sqrt(len(d))))
     assert t < 0 and p < 1e-10
-    _, p_null = reconstruction.paired_ttest(b + rng.normal(0.0, 0.5, 32), b)
+    _, p_null = stats.paired_ttest(b + rng.normal(0.0, 0.5, 32), b)
     assert p_null > 0.01
 
 
@@ -32,19 +32,19 @@ def test_cohens_d_of_a_known_shift():
     z = rng.normal(size=20)
     z = (z - z.mean()) / z.std(ddof=1)  # mean 0, sample std 1 exactly
     b = rng.normal(10.0, 3.0, 20)
-    assert reconstruction.cohens_d_paired(b + 2.0 + z, b) == pytest.approx(2.0)
-    assert reconstruction.cohens_d_paired(b, b + 2.0 + z) == pytest.approx(-2.0)
-    assert np.isnan(reconstruction.cohens_d_paired(b + 1.0, b))  # no spread: undefined
+    assert stats.cohens_d_paired(b + 2.0 + z, b) == pytest.approx(2.0)
+    assert stats.cohens_d_paired(b, b + 2.0 + z) == pytest.approx(-2.0)
+    assert np.isnan(stats.cohens_d_paired(b + 1.0, b))  # no spread: undefined
 
 
 def test_bonferroni_multiplies_by_the_comparisons_and_caps_at_one():
-    assert reconstruction.bonferroni(0.01, 3) == pytest.approx(0.03)
-    assert reconstruction.bonferroni(0.4, 3) == 1.0
-    assert reconstruction.bonferroni(0.2, 1) == pytest.approx(0.2)
+    assert stats.bonferroni(0.01, 3) == pytest.approx(0.03)
+    assert stats.bonferroni(0.4, 3) == 1.0
+    assert stats.bonferroni(0.2, 1) == pytest.approx(0.2)
     rng = np.random.default_rng(2)
     base = rng.normal(15.0, 4.0, 16)
     per_env = {"Transformer": base, "LSTM": base + rng.normal(1, 1, 16), "MLP": base + rng.normal(3, 1, 16)}
-    tests = reconstruction.pairwise_tests(per_env)
+    tests = stats.pairwise_tests(per_env)
     assert [(t["a"], t["b"]) for t in tests] == [("Transformer", "LSTM"), ("Transformer", "MLP"), ("LSTM", "MLP")]
     for t in tests:
         assert t["p_bonferroni"] == pytest.approx(min(1.0, 3 * t["p"]))
@@ -54,15 +54,15 @@ def test_bonferroni_multiplies_by_the_comparisons_and_caps_at_one():
 def test_rmse_on_synthetic_trajectories():
     steps, envs = 400, 3
     truth = np.random.default_rng(3).normal(0.0, 0.01, (steps, envs, 3))
-    out = reconstruction.position_rmse_mm(truth + np.array([0.003, 0.004, 0.0]), truth)  # a constant 3-4-0 mm offset
+    out = recon_scores.position_rmse_mm(truth + np.array([0.003, 0.004, 0.0]), truth)  # a constant 3-4-0 mm offset
     np.testing.assert_allclose(out["axis"], np.tile([3.0, 4.0, 0.0], (envs, 1)), atol=1e-9)
     np.testing.assert_allclose(out["total"], 5.0, atol=1e-9)
     t = np.arange(steps) / steps * 2 * np.pi * 4  # four whole periods of a 2 mm sine on x
     wobble = np.zeros((steps, envs, 3))
     wobble[..., 0] = 0.002 * np.sin(t)[:, None]
-    out = reconstruction.position_rmse_mm(truth + wobble, truth)
+    out = recon_scores.position_rmse_mm(truth + wobble, truth)
     np.testing.assert_allclose(out["axis"][:, 0], 2.0 / np.sqrt(2), rtol=1e-9)
-    np.testing.assert_allclose(reconstruction.rmse(np.array([[1.0], [-1.0], [1.0], [-1.0]])), [1.0])
+    np.testing.assert_allclose(recon_scores.rmse(np.array([[1.0], [-1.0], [1.0], [-1.0]])), [1.0])
 
 
 def test_tracking_deviation_is_signed_and_in_degrees():
@@ -94,7 +94,7 @@ def test_missing_policies_are_not_trained_rows(tmp_path):
 
 def test_comparison_text_follows_the_numbers():
     def model(total: float) -> dict:
-        axis = {a: {"mean": total / 2, "std": 1.0} for a in reconstruction.AXES}
+        axis = {a: {"mean": total / 2, "std": 1.0} for a in recon_scores.AXES}
         return {
             "sensor_source": "motor",
             "object_total_mm": {"mean": total, "std": 1.0},

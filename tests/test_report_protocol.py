@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orca_lerobot.eval import cache, claims, reconstruction, runner
+from orca_lerobot.eval import cache, claims, recon_scores, runner
 from orca_lerobot.eval.stats import compare_paired, trend
 from orca_lerobot.protocol import EvalProtocol
 
@@ -38,9 +38,9 @@ def test_trend_test_rises_only_for_an_ordered_increase():
 def test_the_constant_mean_baseline_scores_the_spread_of_the_truth():
     rng = np.random.default_rng(2)
     truth = np.array([0.0, 0.0, 0.1]) + rng.normal(0, 0.004, (200, 6, 3))  # 4 mm per axis about a point
-    const = reconstruction.constant_mean(truth)
+    const = recon_scores.constant_mean(truth)
     assert const.shape == truth.shape and np.allclose(const[0, 0], truth.reshape(-1, 3).mean(0))
-    total = reconstruction.position_rmse_mm(const, truth)["total"]
+    total = recon_scores.position_rmse_mm(const, truth)["total"]
     expected = np.sqrt(np.mean(np.sum((truth - truth.reshape(-1, 3).mean(0)) ** 2, -1), 0)) * 1000
     np.testing.assert_allclose(total, expected)
     assert 6.0 < total.mean() < 8.0  # sqrt(3) x 4 mm: an RMSE a model must beat to carry information
@@ -49,7 +49,7 @@ def test_the_constant_mean_baseline_scores_the_spread_of_the_truth():
 def test_last_known_holds_the_placement_and_updates_on_a_replacement():
     truth = np.zeros((6, 1, 3))
     truth[:, 0, 0] = [0.0, 0.001, 0.002, 0.003, 0.050, 0.051]  # drifts 1 mm a step, then re-placed (+47 mm)
-    held = reconstruction.last_known(truth)
+    held = recon_scores.last_known(truth)
     np.testing.assert_allclose(held[:4, 0, 0], 0.0)
     np.testing.assert_allclose(held[4:, 0, 0], 0.050)
 

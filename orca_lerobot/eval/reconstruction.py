@@ -19,62 +19,22 @@ from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
-from scipy import stats as sps
 from tensordict import TensorDict
 
-from orca_lerobot import hand
 from orca_lerobot.eval import paper
-from orca_lerobot.eval.stats import bonferroni
+from orca_lerobot.eval.recon_scores import (
+    AXES,
+    BASELINES,
+    REPLACE_JUMP_M,
+    constant_mean,
+    last_known,
+    position_rmse_mm,
+    rmse,
+)
 from orca_lerobot.rollout.trials import BatchPolicy, run_trials
 
-AXES = ("x", "y", "z")
-GROUP_LABELS = {"wrist": "Wrist", "abd": "ABD", "mcp": "MCP", "pip": "PIP", "dip": "DIP"}
 PAPER_ENV = 21  # the paper's representative environment
-
-
-# ---------------------------------------------------------------------------------------------- statistics
-def rmse(err: np.ndarray, axis: int = 0) -> np.ndarray:
-    """Root mean square of an error array along ``axis`` (time)."""
-    return np.sqrt(np.mean(np.square(err), axis=axis))
-
-
-def position_rmse_mm(pred: np.ndarray, true: np.ndarray) -> dict[str, np.ndarray]:
-    """(S, N, 3) trajectories in metres -> per-env per-axis RMSE (N, 3) and total RMSE of the error norm (N,), mm."""
-    err = (np.asarray(pred) - np.asarray(true)) * 1000.0
-    return {"axis": rmse(err, axis=0), "total": np.sqrt(np.mean(np.sum(err**2, axis=-1), axis=0))}
-
-
-def paired_ttest(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
-    """Two-sided paired t-test over envs: (t, p).  NaN when the differences have no spread."""
-    res = sps.ttest_rel(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
-    return float(res.statistic), float(res.pvalue)
-
-
-def cohens_d_paired(a: np.ndarray, b: np.ndarray) -> float:
-    """Effect size of paired samples: mean(a - b) / std(a - b) (ddof 1).  Positive: a is larger."""
-    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
-    sd = d.std(ddof=1) if len(d) > 1 else 0.0
-    return float(d.mean() / sd) if sd > 0 else float("nan")
-
-
-def stars(p: float) -> str:
-    if not np.isfinite(p):
-        return "n/a"
-    return "***" if p < 0.001 else "**" if p < 0.01 else "*" if p < 0.05 else "n.s."
-
-
-def pairwise_tests(per_env: Mapping[str, np.ndarray]) -> list[dict]:
-    """Every pair of models on the same envs: t, raw and Bonferroni p, Cohen's d of (a - b)."""
-    pairs = list(itertools.combinations(per_env, 2))
-    out = []
-    for a, b in pairs:
-        t, p = paired_ttest(per_env[a], per_env[b])
-        p_adj = bonferroni(p, len(pairs))
-        diff = float(np.mean(per_env[a] - per_env[b]))
-        d = cohens_d_paired(per_env[a], per_env[b])
-        out.append({"a": a, "b": b, "mean_diff": diff, "t": t, "p": p, "p_bonferroni": p_adj, "cohens_d": d})
-        out[-1]["stars"] = stars(p_adj)
-    return out
+RECON_CONDITIONS = ("nominal", "cube_45", "cube_50", "cube_60", "cube_65", "pushes")
 
 
 # ---------------------------------------------------------------------------------------------- rollout
@@ -128,134 +88,7 @@ def load_reconstructing(path: Path):
     return policy
 
 
-# ---------------------------------------------------------------------------------------------- figures
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-MODEL_COLORS = {"Transformer": "tab:orange", "MLP": "tab:blue", "LSTM": "tab:green"}
-
-
-def _color(name: str, i: int) -> str:
-    return MODEL_COLORS.get(name, f"C{i + 3}")
-
-
-def _joint_ticks() -> list[str]:
-    return [f"{i} {n.replace('_', ' ')}" for i, n in enumerate(hand.JOINT_NAMES)]
-
-
-def plot_joint_heatmap(summary: dict, path: Path) -> Path:
-    """Models x joints, clean position (rad) and velocity (rad/s) RMSE, joints grouped as in the paper."""
-    plt = _plt()
-    names = list(summary)
-    fig, axes = plt.subplots(2, 1, figsize=(12, 2.2 + 1.1 * len(names) * 2))
-    bounds = [max(hand.group_indices(g)) + 0.5 for g in hand.GROUPS[:-1]]
-    for ax, key, unit in zip(axes, ("joint_pos_rad", "joint_vel_rad_s"), ("rad", "rad/s"), strict=True):
-        grid = np.stack([summary[n][key] for n in names])
-        im = ax.imshow(grid, aspect="auto", cmap="viridis")
-        for (r, c), v in np.ndenumerate(grid):
-            ax.text(
-                c, r, f"{v:.3f}", ha="center", va="center", fontsize=6, color="white" if v < grid.max() / 2 else "k"
-            )
-        for b in bounds:
-            ax.axvline(b, color="white", lw=1.5)
-        ax.set_yticks(range(len(names)), names)
-        ax.set_xticks(range(hand.NUM_JOINTS), _joint_ticks(), rotation=60, ha="right", fontsize=7)
-        for g in hand.GROUPS:
-            idx = hand.group_indices(g)
-            ax.text(np.mean(idx), -0.55, GROUP_LABELS[g], ha="center", va="bottom", fontsize=8, weight="bold")
-        ax.set_title(f"Clean joint {'position' if unit == 'rad' else 'velocity'} RMSE ({unit})", pad=26)
-        fig.colorbar(im, ax=ax, fraction=0.02)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
-
-
-# ---------------------------------------------------------------------------------------------- markdown
-def _paper_total(name: str) -> str:
-    m = paper.RECON_RMSE_MM.get(name)
-    return f"{m[0]:g} ± {m[1]:g}" if m else "—"
-
-
-def _fmt_p(p: float) -> str:
-    return "n/a" if not np.isfinite(p) else f"{p:.2e}" if p < 1e-3 else f"{p:.3f}"
-
-
-def describe(result: dict) -> list[str]:
-    """Sentences that say what the numbers say, ours beside the paper's."""
-    models = result["models"]
-    if not models:
-        return []
-    total = {n: m["object_total_mm"]["mean"] for n, m in models.items()}
-    order = sorted(total, key=total.get)
-    out = [
-        f"In simulation the lowest object-position RMSE is {order[0]}'s ({total[order[0]]:.2f} mm); ranking: "
-        + " < ".join(f"{n} ({total[n]:.2f})" for n in order)
-        + "."
-    ]
-    paper_order = sorted((n for n in order if n in paper.RECON_RMSE_MM), key=lambda n: paper.RECON_RMSE_MM[n][0])
-    if len(paper_order) > 1:
-        same = [n for n in order if n in paper.RECON_RMSE_MM] == paper_order
-        out.append(f"The paper's ranking is {' < '.join(paper_order)}: ours is {'the same' if same else 'different'}.")
-    for t in result["tests"]:
-        lower = t["a"] if t["mean_diff"] < 0 else t["b"]
-        higher = t["b"] if lower == t["a"] else t["a"]
-        sig = "significant" if np.isfinite(t["p_bonferroni"]) and t["p_bonferroni"] < 0.05 else "not significant"
-        out.append(
-            f"{lower} beats {higher} ({total[lower]:.2f} vs {total[higher]:.2f} mm, "
-            f"{100 * (total[lower] - total[higher]) / total[higher]:+.1f} %): paired t-test p = "
-            f"{_fmt_p(t['p_bonferroni'])} after Bonferroni ({sig}), |d| = {abs(t['cohens_d']):.2f}."
-        )
-    axis = {n: {a: m["object_axis_mm"][a]["mean"] for a in AXES} for n, m in models.items()}
-    worst = {n: max(AXES, key=lambda a, n=n: axis[n][a]) for n in models}
-    out.append("Largest-error axis per model: " + ", ".join(f"{n}: {a.upper()}" for n, a in worst.items()) + ".")
-    jp = {n: m["joint_pos_mean_rad"] for n, m in models.items()}
-    best_j = min(jp, key=jp.get)
-    out.append(
-        f"Lowest mean clean-joint-position RMSE: {best_j} ({jp[best_j]:.3f} rad); "
-        + ", ".join(
-            f"{n} is {'below' if m['joint_pos_mean_rad'] < m['input_pos_mean_rad'] else 'not below'} the error of"
-            f" its raw {m['sensor_source']} input ({m['joint_pos_mean_rad']:.3f} vs {m['input_pos_mean_rad']:.3f} rad)"
-            for n, m in models.items()
-        )
-        + "."
-    )
-    return out
-
-
 # ---------------------------------------------------------------------------------------------- the study over the grid
-# Baselines beside the models: what an RMSE is worth. The constant-mean predictor answers the mean
-# true position of the cell (over its envs and steps: the best constant in hindsight, a generous
-# baseline); the last-known position holds where the cube was placed (the trial's start, and each
-# re-placement after a drop, which moves the cube by more than ``REPLACE_JUMP_M`` in one step).
-BASELINES = ("constant mean", "last known")
-REPLACE_JUMP_M = 0.025
-RECON_CONDITIONS = ("nominal", "cube_45", "cube_50", "cube_60", "cube_65", "pushes")
-
-
-def constant_mean(truth: np.ndarray) -> np.ndarray:
-    """(S, N, 3) -> the mean position over steps and envs, at every step and env."""
-    return np.broadcast_to(truth.reshape(-1, truth.shape[-1]).mean(0), truth.shape).copy()
-
-
-def last_known(truth: np.ndarray, jump_m: float = REPLACE_JUMP_M) -> np.ndarray:
-    """(S, N, 3) -> the position at the last placement (step 0, or a one-step jump > ``jump_m``), held."""
-    out = np.empty_like(truth)
-    held = truth[0].copy()
-    out[0] = held
-    for t in range(1, len(truth)):
-        moved = np.linalg.norm(truth[t] - truth[t - 1], axis=-1) > jump_m
-        held[moved] = truth[t][moved]
-        out[t] = held
-    return out
-
-
 def study_key(models: Mapping[str, Path], driver: Path | None, protocol, extra: dict) -> str:
     import dataclasses
 
@@ -376,6 +209,16 @@ def study_tests(per_condition: Mapping[str, dict]) -> list[dict]:
     return out
 
 
+# ---------------------------------------------------------------------------------------------- markdown
+def _paper_total(name: str) -> str:
+    m = paper.RECON_RMSE_MM.get(name)
+    return f"{m[0]:g} ± {m[1]:g}" if m else "—"
+
+
+def _fmt_p(p: float) -> str:
+    return "n/a" if not np.isfinite(p) else f"{p:.2e}" if p < 1e-3 else f"{p:.3f}"
+
+
 def study_markdown(per_condition: Mapping[str, dict], tests: list[dict]) -> str:
     """Object RMSE (mean [95% interval] over envs) per condition for the models and the baselines,
     the paper's numbers beside, the pooled tests, and the sentences the numbers say."""
@@ -436,69 +279,45 @@ def study_describe(runs: Mapping[str, dict], tests: list[dict]) -> list[str]:
     return out
 
 
-def plot_study_bars(per_condition: Mapping[str, dict], path: Path) -> Path:
-    """Object RMSE per condition, models and baselines side by side (mean and 95% interval over envs)."""
-    from orca_lerobot.eval.stats import bootstrap_ci
-
-    plt = _plt()
-    runs = {c: r for c, r in per_condition.items() if r}
-    names = list(next(iter(runs.values()))["object_total_mm"])
-    width = 0.8 / len(names)
-    fig, ax = plt.subplots(figsize=(max(8, 1.6 * len(runs)), 4.5))
-    for i, n in enumerate(names):
-        cis = [bootstrap_ci(r["object_total_mm"][n]) for r in runs.values()]
-        m = np.array([c.mean for c in cis])
-        err = np.array([[c.mean - c.lo for c in cis], [c.hi - c.mean for c in cis]])
-        x = np.arange(len(runs)) + (i - (len(names) - 1) / 2) * width
-        hatch = "//" if n in BASELINES else None
-        color = "lightgray" if n == "constant mean" else "darkgray" if n == "last known" else _color(n, i)
-        ax.bar(x, m, width, yerr=err, capsize=2, color=color, hatch=hatch, label=n, edgecolor="k", lw=0.3)
-    ax.set_xticks(np.arange(len(runs)), list(runs), rotation=20)
-    ax.set_ylabel("object position RMSE (mm)")
-    ax.set_title("Object position reconstruction over the grid: models and baselines (simulation)")
-    ax.legend(fontsize=8, ncol=len(names))
-    ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
-
-
-def plot_study_trajectory(run: dict, path: Path) -> Path:
-    """The paper's figure: one env, x / y / z over time, ground truth and each model (the baselines dashed)."""
-    from orca_lerobot.sim.model import CONTROL_DT
-
-    plt = _plt()
-    tr = run["trajectory"]
-    truth = np.asarray(tr["truth_mm"])
-    t = np.arange(len(truth)) * CONTROL_DT
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
-    for k, ax in enumerate(axes):
-        ax.plot(t, truth[:, k], color="black", lw=1.6, label="ground truth")
-        for i, name in enumerate(run["object_total_mm"]):
-            y = np.asarray(tr[f"{name}_mm"])[:, k]
-            if name in BASELINES:
-                ax.plot(t, y, color="gray", lw=0.8, ls="--" if name == "last known" else ":", label=name)
-            else:
-                ax.plot(t, y, color=_color(name, i), lw=1.0, label=name)
-        ax.set_ylabel(f"{AXES[k]} (mm)")
-        ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper right", fontsize=7, ncol=3)
-    axes[0].set_title(f"Object position reconstruction, env {tr['env']}, {run['condition']} (simulation)")
-    axes[-1].set_xlabel("time (s)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
-
-
-def plot_study_joint_heatmap(run: dict, path: Path) -> Path:
-    """Models x joints, clean joint position / velocity RMSE, from one condition's record."""
-    summary = {
-        n: {
-            "joint_pos_rad": np.asarray(run["joint_pos_rad"][n]),
-            "joint_vel_rad_s": np.asarray(run["joint_vel_rad_s"][n]),
-        }
-        for n in run["joint_pos_rad"]
-    }
-    return plot_joint_heatmap(summary, path)
+def describe(result: dict) -> list[str]:
+    """Sentences that say what the numbers say, ours beside the paper's, for one summary per model
+    (mean/std object RMSE, per-axis means, joint means) and ``stats.pairwise_tests`` t-tests.
+    The report uses ``study_describe``; nothing here calls this one but its test."""
+    models = result["models"]
+    if not models:
+        return []
+    total = {n: m["object_total_mm"]["mean"] for n, m in models.items()}
+    order = sorted(total, key=total.get)
+    out = [
+        f"In simulation the lowest object-position RMSE is {order[0]}'s ({total[order[0]]:.2f} mm); ranking: "
+        + " < ".join(f"{n} ({total[n]:.2f})" for n in order)
+        + "."
+    ]
+    paper_order = sorted((n for n in order if n in paper.RECON_RMSE_MM), key=lambda n: paper.RECON_RMSE_MM[n][0])
+    if len(paper_order) > 1:
+        same = [n for n in order if n in paper.RECON_RMSE_MM] == paper_order
+        out.append(f"The paper's ranking is {' < '.join(paper_order)}: ours is {'the same' if same else 'different'}.")
+    for t in result["tests"]:
+        lower = t["a"] if t["mean_diff"] < 0 else t["b"]
+        higher = t["b"] if lower == t["a"] else t["a"]
+        sig = "significant" if np.isfinite(t["p_bonferroni"]) and t["p_bonferroni"] < 0.05 else "not significant"
+        out.append(
+            f"{lower} beats {higher} ({total[lower]:.2f} vs {total[higher]:.2f} mm, "
+            f"{100 * (total[lower] - total[higher]) / total[higher]:+.1f} %): paired t-test p = "
+            f"{_fmt_p(t['p_bonferroni'])} after Bonferroni ({sig}), |d| = {abs(t['cohens_d']):.2f}."
+        )
+    axis = {n: {a: m["object_axis_mm"][a]["mean"] for a in AXES} for n, m in models.items()}
+    worst = {n: max(AXES, key=lambda a, n=n: axis[n][a]) for n in models}
+    out.append("Largest-error axis per model: " + ", ".join(f"{n}: {a.upper()}" for n, a in worst.items()) + ".")
+    jp = {n: m["joint_pos_mean_rad"] for n, m in models.items()}
+    best_j = min(jp, key=jp.get)
+    out.append(
+        f"Lowest mean clean-joint-position RMSE: {best_j} ({jp[best_j]:.3f} rad); "
+        + ", ".join(
+            f"{n} is {'below' if m['joint_pos_mean_rad'] < m['input_pos_mean_rad'] else 'not below'} the error of"
+            f" its raw {m['sensor_source']} input ({m['joint_pos_mean_rad']:.3f} vs {m['input_pos_mean_rad']:.3f} rad)"
+            for n, m in models.items()
+        )
+        + "."
+    )
+    return out

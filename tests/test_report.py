@@ -9,46 +9,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orca_lerobot.eval import paper, recon_scores, reconstruction, stats, tables, tracking
+from orca_lerobot.eval import paper, recon_scores, stats, tables, tracking
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 # ---------------------------------------------------------------------------------------------- statistics
-def test_paired_ttest_detects_a_clear_effect_and_not_noise():
-    rng = np.random.default_rng(0)
-    b = rng.normal(15.0, 4.0, 32)
-    a = b - 2.0 + rng.normal(0.0, 0.5, 32)  # every env 2 mm better, little spread
-    t, p = stats.paired_ttest(a, b)
-    d = a - b
-    assert t == pytest.approx(d.mean() / (d.std(ddof=1) / np.sqrt(len(d))))
-    assert t < 0 and p < 1e-10
-    _, p_null = stats.paired_ttest(b + rng.normal(0.0, 0.5, 32), b)
-    assert p_null > 0.01
-
-
-def test_cohens_d_of_a_known_shift():
-    rng = np.random.default_rng(1)
-    z = rng.normal(size=20)
-    z = (z - z.mean()) / z.std(ddof=1)  # mean 0, sample std 1 exactly
-    b = rng.normal(10.0, 3.0, 20)
-    assert stats.cohens_d_paired(b + 2.0 + z, b) == pytest.approx(2.0)
-    assert stats.cohens_d_paired(b, b + 2.0 + z) == pytest.approx(-2.0)
-    assert np.isnan(stats.cohens_d_paired(b + 1.0, b))  # no spread: undefined
-
-
 def test_bonferroni_multiplies_by_the_comparisons_and_caps_at_one():
     assert stats.bonferroni(0.01, 3) == pytest.approx(0.03)
     assert stats.bonferroni(0.4, 3) == 1.0
     assert stats.bonferroni(0.2, 1) == pytest.approx(0.2)
-    rng = np.random.default_rng(2)
-    base = rng.normal(15.0, 4.0, 16)
-    per_env = {"Transformer": base, "LSTM": base + rng.normal(1, 1, 16), "MLP": base + rng.normal(3, 1, 16)}
-    tests = stats.pairwise_tests(per_env)
-    assert [(t["a"], t["b"]) for t in tests] == [("Transformer", "LSTM"), ("Transformer", "MLP"), ("LSTM", "MLP")]
-    for t in tests:
-        assert t["p_bonferroni"] == pytest.approx(min(1.0, 3 * t["p"]))
-    assert tests[1]["stars"] == "***" and tests[1]["mean_diff"] < 0
 
 
 def test_rmse_on_synthetic_trajectories():
@@ -90,24 +60,6 @@ def test_missing_policies_are_not_trained_rows(tmp_path):
     md = out["markdown"][55]
     assert md.count("not trained") == 4 and "paper, real hand" in md and "9.33 ± 0.63" in md
     assert ev.cache == {} and tables.describe_table_iii(out) == []
-
-
-def test_comparison_text_follows_the_numbers():
-    def model(total: float) -> dict:
-        axis = {a: {"mean": total / 2, "std": 1.0} for a in recon_scores.AXES}
-        return {
-            "sensor_source": "motor",
-            "object_total_mm": {"mean": total, "std": 1.0},
-            "object_axis_mm": axis,
-            "joint_pos_mean_rad": 0.1,
-            "input_pos_mean_rad": 0.05,
-        }
-
-    result = {"models": {"Transformer": model(12.0), "LSTM": model(10.0)}, "tests": []}
-    result["tests"] = [{"a": "Transformer", "b": "LSTM", "mean_diff": 2.0, "p_bonferroni": 0.001, "cohens_d": 1.5}]
-    text = " ".join(reconstruction.describe(result))
-    assert "lowest object-position RMSE is LSTM's (10.00 mm)" in text
-    assert "LSTM beats Transformer (10.00 vs 12.00 mm" in text and "ours is different" in text
 
 
 # ---------------------------------------------------------------------------------------------- end to end

@@ -23,7 +23,6 @@ from tensordict import TensorDict
 
 from orca_lerobot.eval import paper
 from orca_lerobot.eval.recon_scores import (
-    AXES,
     BASELINES,
     REPLACE_JUMP_M,
     constant_mean,
@@ -276,48 +275,4 @@ def study_describe(runs: Mapping[str, dict], tests: list[dict]) -> list[str]:
             f"{t['a']} {word} the {t['b']} baseline ({t['mean_a']:.2f} vs {t['mean_b']:.2f} mm, "
             f"p = {_fmt_p(t['p_bonferroni'])} after Bonferroni)."
         )
-    return out
-
-
-def describe(result: dict) -> list[str]:
-    """Sentences that say what the numbers say, ours beside the paper's, for one summary per model
-    (mean/std object RMSE, per-axis means, joint means) and ``stats.pairwise_tests`` t-tests.
-    The report uses ``study_describe``; nothing here calls this one but its test."""
-    models = result["models"]
-    if not models:
-        return []
-    total = {n: m["object_total_mm"]["mean"] for n, m in models.items()}
-    order = sorted(total, key=total.get)
-    out = [
-        f"In simulation the lowest object-position RMSE is {order[0]}'s ({total[order[0]]:.2f} mm); ranking: "
-        + " < ".join(f"{n} ({total[n]:.2f})" for n in order)
-        + "."
-    ]
-    paper_order = sorted((n for n in order if n in paper.RECON_RMSE_MM), key=lambda n: paper.RECON_RMSE_MM[n][0])
-    if len(paper_order) > 1:
-        same = [n for n in order if n in paper.RECON_RMSE_MM] == paper_order
-        out.append(f"The paper's ranking is {' < '.join(paper_order)}: ours is {'the same' if same else 'different'}.")
-    for t in result["tests"]:
-        lower = t["a"] if t["mean_diff"] < 0 else t["b"]
-        higher = t["b"] if lower == t["a"] else t["a"]
-        sig = "significant" if np.isfinite(t["p_bonferroni"]) and t["p_bonferroni"] < 0.05 else "not significant"
-        out.append(
-            f"{lower} beats {higher} ({total[lower]:.2f} vs {total[higher]:.2f} mm, "
-            f"{100 * (total[lower] - total[higher]) / total[higher]:+.1f} %): paired t-test p = "
-            f"{_fmt_p(t['p_bonferroni'])} after Bonferroni ({sig}), |d| = {abs(t['cohens_d']):.2f}."
-        )
-    axis = {n: {a: m["object_axis_mm"][a]["mean"] for a in AXES} for n, m in models.items()}
-    worst = {n: max(AXES, key=lambda a, n=n: axis[n][a]) for n in models}
-    out.append("Largest-error axis per model: " + ", ".join(f"{n}: {a.upper()}" for n, a in worst.items()) + ".")
-    jp = {n: m["joint_pos_mean_rad"] for n, m in models.items()}
-    best_j = min(jp, key=jp.get)
-    out.append(
-        f"Lowest mean clean-joint-position RMSE: {best_j} ({jp[best_j]:.3f} rad); "
-        + ", ".join(
-            f"{n} is {'below' if m['joint_pos_mean_rad'] < m['input_pos_mean_rad'] else 'not below'} the error of"
-            f" its raw {m['sensor_source']} input ({m['joint_pos_mean_rad']:.3f} vs {m['input_pos_mean_rad']:.3f} rad)"
-            for n, m in models.items()
-        )
-        + "."
-    )
     return out

@@ -5,14 +5,12 @@ then the trials within each (a hierarchical bootstrap), so that a seed's luck wi
 instead of hiding in it. Two policies are compared with the Mann-Whitney U test (per-trial RPM and
 drop counts are far from normal: drops are mostly 0 with a long tail) and the difference of
 means with its bootstrap interval; the effect size is the rank-biserial correlation r in [-1, 1]
-(the probability that a trial of A beats one of B, minus the reverse). The paired t-test with
-Cohen's d for paired samples is here too (``pairwise_tests``), the parametric reading of paired envs.
+(the probability that a trial of A beats one of B, minus the reverse). Paired samples (the same
+envs under two models) take the Wilcoxon signed-rank test, and an ordered trend Page's test.
 """
 
 from __future__ import annotations
 
-import itertools
-from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -176,34 +174,3 @@ def trend(blocks) -> Trend:
 
 
 # ---------------------------------------------------------------------------------------------- paired t-tests
-def paired_ttest(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
-    """Two-sided paired t-test over envs: (t, p).  NaN when the differences have no spread."""
-    res = sps.ttest_rel(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
-    return float(res.statistic), float(res.pvalue)
-
-
-def cohens_d_paired(a: np.ndarray, b: np.ndarray) -> float:
-    """Effect size of paired samples: mean(a - b) / std(a - b) (ddof 1).  Positive: a is larger."""
-    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
-    sd = d.std(ddof=1) if len(d) > 1 else 0.0
-    return float(d.mean() / sd) if sd > 0 else float("nan")
-
-
-def stars(p: float) -> str:
-    if not np.isfinite(p):
-        return "n/a"
-    return "***" if p < 0.001 else "**" if p < 0.01 else "*" if p < 0.05 else "n.s."
-
-
-def pairwise_tests(per_env: Mapping[str, np.ndarray]) -> list[dict]:
-    """Every pair of models on the same envs: t, raw and Bonferroni p, Cohen's d of (a - b)."""
-    pairs = list(itertools.combinations(per_env, 2))
-    out = []
-    for a, b in pairs:
-        t, p = paired_ttest(per_env[a], per_env[b])
-        p_adj = bonferroni(p, len(pairs))
-        diff = float(np.mean(per_env[a] - per_env[b]))
-        d = cohens_d_paired(per_env[a], per_env[b])
-        out.append({"a": a, "b": b, "mean_diff": diff, "t": t, "p": p, "p_bonferroni": p_adj, "cohens_d": d})
-        out[-1]["stars"] = stars(p_adj)
-    return out

@@ -29,7 +29,7 @@ from orca_lerobot.sim.interpenetration import checked_pairs, deepest_overlap
 def measure(policy_dir: str, trials: int, seconds: float, seed: int, cube: float, speed: float, contacts: bool) -> dict:
     policy = load_policy(policy_dir)
     cfg = dataclasses.replace(trial_sim_config(cube, trials, seconds, seed, speed, nthread=1), hand_contacts=contacts)
-    env = OrcaVecEnv(cfg, actor=policy.actor if policy.actor != "pt" else "teacher")
+    env = OrcaVecEnv(cfg)
     model = env.sim.model
     pairs = checked_pairs(model)
     groups, depths, worst_pair = env.get_observations(), [], {}

@@ -8,7 +8,7 @@ import pytest
 
 from orca_lerobot.rollout.rsl_rl_policy import RslRlPolicy
 from orca_lerobot.rollout.trials import run_trials, trial_sim_config
-from orca_lerobot.sim.task import TEACHER_OBS
+from orca_lerobot.sim.observations import TEACHER_OBS
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -17,6 +17,7 @@ class HoldStill:
     """Holds the pre-grasp: the cube never turns and never falls."""
 
     actor = "teacher"
+    groups = ("observation.goal",)
 
     def __init__(self, pose: np.ndarray):
         self.pose = pose  # joint targets (rad)
@@ -38,6 +39,17 @@ def test_a_policy_that_does_nothing_scores_nothing():
     assert r["dc"]["mean"] == 0
 
 
+def test_a_policy_reading_an_observation_the_task_lacks_is_refused_by_name():
+    class Tactile(HoldStill):
+        groups = ("observation.goal", "observation.tactile")
+
+    cfg = trial_sim_config(55, 2, 1.0, 999, 1.5, nthread=1)
+    from orca_lerobot.sim.task import TaskConfig
+
+    with pytest.raises(ValueError, match=r"policies/tactile: .* does not emit: observation\.tactile$"):
+        run_trials(Tactile(TaskConfig().home_pose()), cfg, name="policies/tactile")
+
+
 def _plus_z_specialist() -> Path:
     teacher = ROOT / "policies" / "teacher"
     return teacher / "pos" if (teacher / "pos").is_dir() else teacher
@@ -47,6 +59,7 @@ class SignBlind:
     """The +z specialist, always told +z: under a -z command it turns the cube the wrong way."""
 
     actor = "teacher"
+    groups = ("teacher",)
 
     def __init__(self, policy: RslRlPolicy):
         self.policy = policy

@@ -91,7 +91,7 @@ def render(
     torch.set_num_threads(1)
     policy = load_policy(policy_dir)
     cfg = sim_config(dataclasses.replace(protocol, trials=1, seconds=seconds), nthread=1)
-    env = OrcaVecEnv(cfg, actor=policy.actor if policy.actor != "pt" else "teacher")
+    env = OrcaVecEnv(cfg)
     policy.reset()
     groups = env.get_observations()
     model = env.sim.batch.get_model(0)

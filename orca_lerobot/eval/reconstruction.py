@@ -52,6 +52,8 @@ class ObservingPolicy:
     def __init__(self, driver: BatchPolicy, models: Mapping[str, BatchPolicy]):
         self.driver, self.models = driver, dict(models)
         self.actor = driver.actor
+        reads = (driver, *self.models.values())
+        self.groups = tuple(dict.fromkeys(g for p in reads for g in p.groups))  # every group any of them reads
         self.truth: list[dict[str, np.ndarray]] = []
         self.pred: dict[str, list[dict[str, np.ndarray]]] = {k: [] for k in self.models}
 

@@ -30,6 +30,7 @@ from orca_lerobot import schema
 from orca_lerobot.data.destination import check_destination, check_partial_free
 from orca_lerobot.data.interrupt import StopSignals
 from orca_lerobot.data.writer import OrcaDatasetWriter
+from orca_lerobot.rollout.trials import check_groups
 from orca_lerobot.sim.batch import SimConfig
 from orca_lerobot.sim.task import CommandConfig, TaskConfig
 
@@ -110,8 +111,9 @@ def collect(cfg: CollectConfig, command: str | None = None) -> dict:
     torch.set_num_threads(cfg.torch_threads)
     actor = load_policy(cfg.actor)
     labeler = load_policy(cfg.labeler) if cfg.labeler else actor
-    env_actor = actor.actor if actor.actor != "pt" else labeler.actor
-    env = OrcaVecEnv(cfg.sim, actor=env_actor if env_actor != "pt" else "teacher")
+    env = OrcaVecEnv(cfg.sim)
+    for p, policy in ((cfg.actor, actor), (cfg.labeler or cfg.actor, labeler)):
+        check_groups(policy, env.raw, str(p))
     n = env.num_envs
     mix = np.random.default_rng(cfg.sim.seed + 7919)
     buffers = _Episodes(n, env.sim.max_steps)

@@ -72,6 +72,14 @@ def check_actions(action: np.ndarray, step: int, name: str) -> np.ndarray:
     return action
 
 
+def check_groups(policy: BatchPolicy, observation: dict, name: str) -> None:
+    """Every observation group the policy declares must be one the task emits: a policy folder
+    made for another schema fails here, naming what it misses, not deep inside its forward."""
+    missing = [g for g in policy.groups if g not in observation]
+    if missing:
+        raise ValueError(f"{name}: reads observation groups the task does not emit: {', '.join(missing)}")
+
+
 def run_trials(policy: BatchPolicy, cfg: SimConfig, progress: bool = False, name: str = "policy") -> dict:
     """Run one trial per env for the task's episode length; per-trial metrics and mean +- std.
     ``name`` (the policy's folder) is what a non-finite action's error names."""
@@ -79,7 +87,8 @@ def run_trials(policy: BatchPolicy, cfg: SimConfig, progress: bool = False, name
 
     if cfg.num_envs <= 0 or not cfg.task.episode_seconds > 0:
         raise ValueError(f"trials ({cfg.num_envs}) and seconds ({cfg.task.episode_seconds}) must be positive")
-    env = OrcaVecEnv(cfg, actor=policy.actor if policy.actor != "pt" else "teacher")
+    env = OrcaVecEnv(cfg)
+    check_groups(policy, env.raw, name)
     policy.reset()
     steps = env.sim.max_steps
     groups = env.get_observations()

@@ -25,8 +25,9 @@ class OrcaVecEnv(VecEnv):
     def __init__(
         self, cfg: SimConfig, actor: str = "teacher", device: str = "cpu", action_map: ActionMap | None = None
     ):
-        """``action_map``: the actor's action space (training); None: actions are the task's own
-        joint targets (radians), as a shipped policy's ``act`` returns them."""
+        """``actor``: the PPO actor a training run trains (recorded in ``cfg``; the task observes for
+        every actor whatever it is). ``action_map``: the actor's action space (training); None:
+        actions are the task's own joint targets (radians), as a shipped policy's ``act`` returns them."""
         if actor not in ACTOR_GROUPS:
             raise ValueError(f"actor must be one of {sorted(ACTOR_GROUPS)}, got {actor!r}")
         self.sim = CubeRotationBatch(cfg)

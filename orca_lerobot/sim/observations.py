@@ -14,7 +14,6 @@ from __future__ import annotations
 import numpy as np
 
 from orca_lerobot import hand, schema
-from orca_lerobot.sim.task import TEACHER_OBS
 
 PRIVILEGED = schema.PRIVILEGED_PREFIX
 JOINT_POS = "observation.joint_pos"
@@ -26,6 +25,19 @@ OBJECT_POS = PRIVILEGED + "object_pos"
 OBJECT_QUAT = PRIVILEGED + "object_quat"
 JOINT_POS_CLEAN = PRIVILEGED + "joint_pos"
 JOINT_VEL_CLEAN = PRIVILEGED + "joint_vel"
+
+
+# Observation groups, in the order of the paper's 81-D teacher vector.
+TEACHER_OBS = (
+    ("joint_pos", 17),  # normalized to [-1, 1] over the ROM
+    ("joint_vel", 17),
+    ("object_pos", 3),  # privileged
+    ("object_quat", 4),  # privileged, w >= 0
+    ("goal", 6),
+    ("prev_action", 17),
+    ("prev_command", 17),  # previous joint position command (after the EMA), normalized
+)
+assert sum(d for _, d in TEACHER_OBS) == 81
 
 # Proprio-PPO's vector: what the hand's sensors give, no object state (joint positions and the
 # previous action and command normalized, as in TEACHER_OBS).

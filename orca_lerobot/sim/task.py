@@ -235,17 +235,3 @@ def dropped(cfg: TaskConfig, cube_pos: np.ndarray, target: np.ndarray, palm_top:
     off = np.linalg.norm(cube_pos[:, :2] - target[..., :2], axis=-1)
     low = cube_pos[:, 2] < palm_top + cfg.drop_below
     return low | (off > cfg.drop_radius) | ~np.isfinite(cube_pos).all(-1)
-
-
-# Observation groups, in the order of the paper's 81-D teacher vector.
-TEACHER_OBS = (
-    ("joint_pos", 17),  # normalized to [-1, 1] over the ROM
-    ("joint_vel", 17),
-    ("object_pos", 3),  # privileged
-    ("object_quat", 4),  # privileged, w >= 0
-    ("goal", 6),
-    ("prev_action", 17),
-    ("prev_command", 17),  # previous joint position command (after the EMA), normalized
-)
-TEACHER_OBS_DIM = sum(d for _, d in TEACHER_OBS)
-assert TEACHER_OBS_DIM == 81

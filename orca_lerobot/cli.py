@@ -98,34 +98,65 @@ def cmd_to_schema(args: argparse.Namespace, rest: list[str]) -> None:
     print(f"dataset: {to_schema(args.src, args.out, args.repo_id, overwrite=args.overwrite)}")
 
 
-def cmd_ship_policy(args: argparse.Namespace, rest: list[str]) -> None:
-    from orca_lerobot.ship.run import ship
+def _with_flags(cfg, args: argparse.Namespace, fields: dict[str, str]):
+    """``cfg`` (a draccus config) with the flags the user gave (``fields``: flag dest -> dotted field)."""
+    import dataclasses
 
-    print(f"shipped: {ship(args.run, args.out, trials=args.trials, seconds=args.seconds, seed=args.seed)}")
+    for dest, path in fields.items():
+        if dest not in args:  # argparse.SUPPRESS: absent unless given
+            continue
+        *parents, leaf = path.split(".")
+        chain = [cfg]
+        for name in parents:
+            chain.append(getattr(chain[-1], name))
+        value = getattr(args, dest)
+        for obj, name in zip(reversed(chain), reversed([*parents, leaf]), strict=True):
+            value = dataclasses.replace(obj, **{name: value})
+        cfg = value
+    return cfg
+
+
+def cmd_ship_policy(args: argparse.Namespace, rest: list[str]) -> None:
+    from orca_lerobot.ship.run import ShipConfig, ship
+
+    cfg = _with_flags(
+        _parse(ShipConfig, args.config, rest), args, {k: k for k in ("run", "out", "trials", "seconds", "seed")}
+    )
+    if not cfg.run or not cfg.out:
+        raise ValueError("ship-policy: --run and --out are required (flags or the config's run/out)")
+    print(f"shipped: {ship(cfg.run, cfg.out, trials=cfg.trials, seconds=cfg.seconds, seed=cfg.seed)}")
+
+
+EVALUATE_FLAGS = {
+    "policy": "policy",
+    "cube": "protocol.cube_size_mm",
+    "speed": "protocol.speed",
+    "direction": "protocol.direction",
+    "trials": "protocol.trials",
+    "seconds": "protocol.seconds",
+    "seed": "protocol.seed",
+    "world": "protocol.world",
+    "condition": "protocol.condition",
+    "json": "json",
+    "cache": "cache",
+}
 
 
 def cmd_evaluate(args: argparse.Namespace, rest: list[str]) -> None:
-    from orca_lerobot.eval.evaluate import evaluate_policy
-    from orca_lerobot.protocol import EvalProtocol
+    from orca_lerobot.eval.evaluate import EvaluateConfig, evaluate_policy
 
     try:  # refused before anything loads: trials that never run would score DFSR 100%, DC 0
-        protocol = EvalProtocol(
-            cube_size_mm=args.cube,
-            speed=args.speed,
-            direction=args.direction,
-            trials=args.trials,
-            seconds=args.seconds,
-            seed=args.seed,
-            world=args.world,
-            condition=args.condition,
-        )
+        cfg = _with_flags(_parse(EvaluateConfig, args.config, rest), args, EVALUATE_FLAGS)
     except ValueError as exc:
         raise SystemExit(f"evaluate: {exc}") from None
-    result = evaluate_policy(args.policy, protocol, progress=not args.no_progress, use_cache=args.cache)
+    if not cfg.policy:
+        raise SystemExit("evaluate: --policy is required (a flag or the config's policy)")
+    progress = cfg.progress and not args.no_progress
+    result = evaluate_policy(cfg.policy, cfg.protocol, progress=progress, use_cache=cfg.cache)
     text = json.dumps(result, allow_nan=False)
-    if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(result, indent=2, allow_nan=False) + "\n")
+    if cfg.json:
+        Path(cfg.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(cfg.json).write_text(json.dumps(result, indent=2, allow_nan=False) + "\n")
     print(text)
 
 
@@ -202,6 +233,10 @@ def cmd_emulate_hand(args: argparse.Namespace, rest: list[str]) -> None:
     run(args)
 
 
+# The subcommands whose unknown arguments are draccus overrides (--key.sub=value) of their config.
+DRACCUS_COMMANDS = {"train-teacher", "collect", "ingest-mcap", "train-pt", "distill", "evaluate", "ship-policy"}
+
+
 def main(argv: list[str] | None = None) -> None:
     """Parse and run one subcommand; its failure is one line unless ``--debug``/``ORCA_DEBUG=1``."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -242,31 +277,34 @@ def main(argv: list[str] | None = None) -> None:
     from orca_lerobot.protocol import PROTOCOL as P
 
     p = sub.add_parser("ship-policy", help="a PPO or train-pt run -> policies/<name>, evaluated, with its model card")
+    S = argparse.SUPPRESS  # a flag not given leaves the config's value (draccus: --config, --key=value)
+    p.add_argument("--config", help="draccus YAML of orca_lerobot.ship.run.ShipConfig; flags override it")
     p.add_argument(
         "--run",
-        required=True,
         action="append",
+        default=S,
         help="the run_dir of train-teacher, or the --output_dir of train-pt; twice (a +z and a -z "
         "train-teacher run) for the teacher pair",
     )
-    p.add_argument("--out", required=True, help="e.g. policies/teacher")
-    p.add_argument("--trials", type=int, default=P.trials)
-    p.add_argument("--seconds", type=float, default=P.seconds)
-    p.add_argument("--seed", type=int, default=P.seed)
+    p.add_argument("--out", default=S, help="e.g. policies/teacher")
+    p.add_argument("--trials", type=int, default=S, help=f"default {P.trials}")
+    p.add_argument("--seconds", type=float, default=S, help=f"default {P.seconds:g}")
+    p.add_argument("--seed", type=int, default=S, help=f"default {P.seed}")
     p.set_defaults(func=cmd_ship_policy)
 
     p = sub.add_parser("evaluate", help="one cell of the protocol: RPM, RA, DFSR, DC, omega_z with 95% intervals")
-    p.add_argument("--policy", required=True, help="a policy folder (PPO, PPO pair or LeRobot pretrained_model)")
-    p.add_argument("--cube", type=float, default=P.cube_size_mm, help="cube edge in mm, 40-70")
-    p.add_argument("--trials", type=int, default=P.trials)
-    p.add_argument("--seconds", type=float, default=P.seconds)
-    p.add_argument("--seed", type=int, default=P.seed, help="trial i is seeded seed + i (never a training seed)")
-    p.add_argument("--speed", type=float, default=P.speed, help="|omega*| in rad/s, finite and > 0")
-    p.add_argument("--direction", choices=("+z", "-z"), default=P.direction, help="the sign of the command")
-    p.add_argument("--condition", default=P.condition, help="a row of configs/eval/grid.yaml (e.g. cube_65, pushes)")
-    p.add_argument("--world", choices=("sim", "proxy"), default=P.world, help="proxy: orca_sim's mesh hand")
-    p.add_argument("--json", help="also write the result here")
-    p.add_argument("--cache", action="store_true", help="read/write the result in reports/evals (the report's cache)")
+    p.add_argument("--config", help="draccus YAML of orca_lerobot.eval.evaluate.EvaluateConfig; flags override it")
+    p.add_argument("--policy", default=S, help="a policy folder (PPO, PPO pair or LeRobot pretrained_model)")
+    p.add_argument("--cube", type=float, default=S, help=f"cube edge in mm, 40-70 (default {P.cube_size_mm:g})")
+    p.add_argument("--trials", type=int, default=S, help=f"default {P.trials}")
+    p.add_argument("--seconds", type=float, default=S, help=f"default {P.seconds:g}")
+    p.add_argument("--seed", type=int, default=S, help=f"trial i is seeded seed + i, never a training seed ({P.seed})")
+    p.add_argument("--speed", type=float, default=S, help=f"|omega*| in rad/s, finite and > 0 (default {P.speed:g})")
+    p.add_argument("--direction", choices=("+z", "-z"), default=S, help=f"the command's sign (default {P.direction})")
+    p.add_argument("--condition", default=S, help="a row of configs/eval/grid.yaml (e.g. cube_65, pushes)")
+    p.add_argument("--world", choices=("sim", "proxy"), default=S, help="proxy: orca_sim's mesh hand (default sim)")
+    p.add_argument("--json", default=S, help="also write the result here")
+    p.add_argument("--cache", action="store_true", default=S, help="read/write the result in reports/evals")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_evaluate)
 
@@ -318,7 +356,15 @@ def main(argv: list[str] | None = None) -> None:
 
     args, rest = parser.parse_known_args(argv)
     args.command_line = shlex.join(["orca-lerobot", *argv])
-    if rest and args.command not in {"train-teacher", "collect", "ingest-mcap", "train-pt", "distill"}:
+    if rest and args.command not in {
+        "train-teacher",
+        "collect",
+        "ingest-mcap",
+        "train-pt",
+        "distill",
+        "evaluate",
+        "ship-policy",
+    }:
         parser.error(f"unrecognized arguments: {' '.join(rest)}")
     try:
         args.func(args, rest)

@@ -123,3 +123,17 @@ def test_debug_shows_the_traceback(tiny_pt, tmp_path):
     with pytest.raises(Exception) as exc:
         main(["--debug", "evaluate", "--policy", str(policy), "--no-progress"])
     assert not isinstance(exc.value, SystemExit)
+
+
+def test_a_draccus_config_with_overrides_and_flags_on_top(random_teacher, tmp_path):
+    """evaluate takes a config file like every other stage; --protocol.x=... overrides it, and a
+    flag (as the README prints them) wins over both."""
+    cfg = tmp_path / "eval.yaml"
+    cfg.write_text(f"policy: {random_teacher}\nprotocol:\n  cube_size_mm: 60\n  trials: 2\n  seconds: 0.5\n")
+    out = tmp_path / "eval.json"
+    main(["evaluate", "--config", str(cfg), "--protocol.seed=7", "--trials", "3", "--json", str(out), "--no-progress"])
+    r = _strict(out.read_text())
+    assert (r["cube_mm"], r["trials"], r["seconds"], r["seed"]) == (60.0, 3, 0.5, 7)
+    cfg.write_text(f"policy: {random_teacher}\nprotocol:\n  trails: 2\n")
+    with pytest.raises(SystemExit, match=r"eval\.yaml: .*trails"):
+        main(["evaluate", "--config", str(cfg)])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from orca_lerobot.eval.cache import CACHE_DIR
@@ -9,6 +10,18 @@ from orca_lerobot.eval.cell import evaluate_cell
 from orca_lerobot.eval.conditions import resolve
 from orca_lerobot.protocol import EvalProtocol
 from orca_lerobot.rollout.trials import format_metrics
+
+
+@dataclass
+class EvaluateConfig:
+    """``orca-lerobot evaluate --config FILE`` (and ``--protocol.seed=...`` overrides); its flags
+    (``--cube``, ``--speed``, ...) set the same fields."""
+
+    policy: str = ""  # a policy folder (PPO, PPO pair or LeRobot pretrained_model) or a Hub repo id
+    protocol: EvalProtocol = field(default_factory=EvalProtocol)
+    json: str | None = None  # also write the result here
+    cache: bool = False  # read/write the result in reports/evals (the report's cache)
+    progress: bool = True
 
 
 def evaluate_policy(

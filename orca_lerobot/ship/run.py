@@ -6,12 +6,25 @@ One ``--run``: a train-teacher run (ship.ppo) or a train-pt output folder (ship.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from orca_lerobot.protocol import PROTOCOL
 from orca_lerobot.ship.pair import ship_pair
 from orca_lerobot.ship.ppo import ship_ppo
 from orca_lerobot.ship.pt import is_pt_run, ship_pt
+
+
+@dataclass
+class ShipConfig:
+    """``orca-lerobot ship-policy --config FILE`` (and ``--key=value`` overrides); its flags set
+    the same fields."""
+
+    run: list[str] = field(default_factory=list)  # one run, or a +z and a -z train-teacher run
+    out: str = ""  # e.g. policies/teacher
+    trials: int = PROTOCOL.trials
+    seconds: float = PROTOCOL.seconds
+    seed: int = PROTOCOL.seed
 
 
 def ship(

@@ -448,7 +448,8 @@ def write_readme(out: Path, args, budget, policies, made, res: Results, parts: d
                 "",
             ]
             ours[cube] = means(res, tables.TABLE_I_ROWS, p)
-        L += [f"- {s}" for s in tables.describe_table_i({"ours": ours})] + [""]
+        label = "ours, proxy" if world == "proxy" else tables.OURS
+        L += [f"- {s}" for s in tables.describe_table_i({"ours": ours}, label)] + [""]
 
     L += ["## Table II: observation window and sensor feedback (55 mm)", ""]
     rows2 = {tables.window_label(s, w): n for s, by_w in tables.TABLE_II_ROWS.items() for w, n in by_w.items()}

@@ -228,7 +228,13 @@ def _ours_mean(result: dict | None, metric: str = "rpm") -> float | None:
 
 
 def ratio_sentence(
-    ours: Mapping[str, dict | None], theirs: Mapping[str, paper.Row], a: str, b: str, what: str, metric: str = "rpm"
+    ours: Mapping[str, dict | None],
+    theirs: Mapping[str, paper.Row],
+    a: str,
+    b: str,
+    what: str,
+    metric: str = "rpm",
+    label: str = OURS,
 ) -> str | None:
     """'A vs B (RPM, what): ours r x (x vs y); paper r x (x vs y).'  None when either side is missing."""
     oa, ob = _ours_mean(ours.get(a), metric), _ours_mean(ours.get(b), metric)
@@ -237,12 +243,14 @@ def ratio_sentence(
     pa, pb = theirs[a][metric][0], theirs[b][metric][0]
     mine = f"{oa / ob:.2f}×" if ob > 0 else "n/a (denominator 0)"
     return (
-        f"{a} vs {b} ({METRIC_HEADERS[metric].split()[0]}, {what}): {OURS} {mine} ({_num(oa)} vs {_num(ob)}); "
+        f"{a} vs {b} ({METRIC_HEADERS[metric].split()[0]}, {what}): {label} {mine} ({_num(oa)} vs {_num(ob)}); "
         f"{PAPER} {pa / pb:.2f}× ({pa:g} vs {pb:g})."
     )
 
 
-def ranking_sentence(ours: Mapping[str, dict | None], theirs: Mapping[str, paper.Row], what: str) -> str | None:
+def ranking_sentence(
+    ours: Mapping[str, dict | None], theirs: Mapping[str, paper.Row], what: str, label: str = OURS
+) -> str | None:
     """Which policy is fastest, and whether the RPM order agrees with the paper's, on the rows both have."""
     common = [k for k in theirs if _ours_mean(ours.get(k)) is not None]
     if len(common) < 2:
@@ -251,19 +259,20 @@ def ranking_sentence(ours: Mapping[str, dict | None], theirs: Mapping[str, paper
     paper_order = sorted(common, key=lambda k: -theirs[k]["rpm"][0])
     verdict = "the same order as the paper" if mine == paper_order else "a different order from the paper"
     return (
-        f"RPM order ({what}) — {OURS}: {' > '.join(mine)}; {PAPER}: {' > '.join(paper_order)}: {verdict}. "
-        f"Fastest in simulation: {mine[0]} ({_num(_ours_mean(ours[mine[0]]))} RPM)."
+        f"RPM order ({what}) — {label}: {' > '.join(mine)}; {PAPER}: {' > '.join(paper_order)}: {verdict}. "
+        f"Fastest ({label.removeprefix('ours, ')}): {mine[0]} ({_num(_ours_mean(ours[mine[0]]))} RPM)."
     )
 
 
-def describe_table_i(result: dict) -> list[str]:
+def describe_table_i(result: dict, label: str = OURS) -> list[str]:
+    """The comparison sentences of Table I; ``label`` names our world (training or proxy)."""
     out = []
     for cube, ours in result["ours"].items():
         theirs = paper.TABLE_I.get(cube, {})
         what = f"{cube} mm"
-        out.append(ranking_sentence(ours, theirs, what))
+        out.append(ranking_sentence(ours, theirs, what, label))
         for b in ("Proprio-PPO", "Extero-PPO", "PT-Motor"):
-            out.append(ratio_sentence(ours, theirs, "PT-Joint", b, what))
+            out.append(ratio_sentence(ours, theirs, "PT-Joint", b, what, label=label))
         teacher = _ours_mean(ours.get("Teacher (privileged)"))
         best = _ours_mean(ours.get("PT-Joint"))
         if teacher is not None and best is not None:

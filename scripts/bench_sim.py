@@ -84,8 +84,8 @@ def raw_physics(which: str, cores: int, seconds: float) -> int:
         return sum(pool.map(_raw_worker, [(which, seconds, s) for s in range(cores)]))
 
 
-def env_throughput(num_envs: int, seconds: float, nthread: int) -> int:
-    env = CubeRotationBatch(SimConfig(num_envs=num_envs, nthread=nthread))
+def env_throughput(num_envs: int, seconds: float, nthread: int, hand_contacts: bool = True) -> int:
+    env = CubeRotationBatch(SimConfig(num_envs=num_envs, nthread=nthread, hand_contacts=hand_contacts))
     rng = np.random.default_rng(0)
     env.step(rng.uniform(hand.ROM_LOW, hand.ROM_HIGH, (num_envs, hand.NUM_JOINTS)))  # random joint targets (rad)
     steps, t0 = 0, time.perf_counter()
@@ -112,6 +112,10 @@ def main() -> None:
         ctrl = env_throughput(n, args.seconds, cores)
         result[f"env_N{n}_control_steps_per_s"] = ctrl
         result[f"env_N{n}_fraction_of_raw_physics"] = round(ctrl * DECIMATION / raw, 3)
+    # what the finger-finger and finger-palm contacts cost (the teacher issue): the same env without them
+    bare = env_throughput(256, args.seconds, cores, hand_contacts=False)
+    result["env_N256_without_hand_contacts_control_steps_per_s"] = bare
+    result["env_N256_hand_contacts_cost"] = round(bare / result["env_N256_control_steps_per_s"], 2)
     if importlib.util.find_spec("orca_sim") is not None:
         mesh = raw_physics("orca_sim", cores, args.seconds)
         result["orca_sim_mesh_physics_steps_per_s"] = mesh

@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import multiprocessing as mp
 import os
+import threading
 import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -67,7 +68,16 @@ def lookup(cell: Cell, cache_dir: Path) -> dict | None:
     return cache.load(cell.folder, cell.protocol, cache_dir, cell.name)
 
 
-def _init_worker() -> None:
+def _exit_with_parent(parent: int, every_s: float = 1.0) -> None:
+    """A worker whose report process is gone stops: a killed ``make report`` (SIGTERM, SIGKILL)
+    left a worker evaluating on its own for over an hour."""
+    while os.getppid() == parent:
+        time.sleep(every_s)
+    os._exit(1)
+
+
+def _init_worker(parent: int) -> None:
+    threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
     os.environ["OMP_NUM_THREADS"] = "1"
     os.environ["MKL_NUM_THREADS"] = "1"
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
@@ -126,7 +136,7 @@ def run(
     results: dict = {"cells": dict(have), "jobs": {}, "evaluated": 0}
     if work:
         ctx = mp.get_context("spawn")  # a clean interpreter per worker: no forked torch/OpenMP state
-        with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker) as pool:
+        with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker, initargs=(os.getpid(),)) as pool:
             futures = {}
             for _, what, item in work:
                 if what == "cell":

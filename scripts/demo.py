@@ -21,6 +21,8 @@ from pathlib import Path
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
+from orca_lerobot.eval import filmstrip  # noqa: E402
+
 
 @dataclasses.dataclass
 class DemoConfig:
@@ -145,22 +147,6 @@ def pictures(cfg: DemoConfig, student: Path) -> dict:
     return render(str(student), str(cfg.out), seconds=min(12.0, cfg.trial_seconds))
 
 
-def pictures_lines(pics: dict) -> list[str]:
-    if "error" in pics:
-        return [f"No picture: no OpenGL backend for offscreen rendering ({pics['error']}).", ""]
-    lines = []
-    for world, what in (("sim", "training world"), ("proxy", "reality proxy")):
-        if world in pics:
-            f = pics[world]
-            lines += [
-                f"**PT-Joint, {what}** ({f['frames']} frames over {f['seconds']:g} s; [GIF]({Path(f['gif']).name})):",
-                "",
-                f"![PT-Joint, {what}]({Path(f['png']).name})",
-                "",
-            ]
-    return lines
-
-
 def report(cfg: DemoConfig, data: dict, origin: str, results: dict, seconds: dict, pics: dict | None = None) -> Path:
     from orca_lerobot.rollout.trials import mean_pm_std
 
@@ -185,7 +171,7 @@ def report(cfg: DemoConfig, data: dict, origin: str, results: dict, seconds: dic
         "",
         "![demo](demo.png)",
         "",
-        *pictures_lines(pics or {}),
+        *filmstrip.markdown_lines(pics or {}),
         "Wall time: " + ", ".join(f"{k} {v:.0f} s" for k, v in seconds.items()),
     ]
     path = cfg.out / "report.md"

@@ -406,18 +406,8 @@ def write_readme(out: Path, args, budget, policies, made, res: Results, parts: d
     L += [""]
     pics = parts.get("pictures") or {}
     L += ["## The cube turning (PT-Joint)", ""]
-    if "error" in pics:
-        L += [f"No picture: no OpenGL backend for offscreen rendering ({pics['error']}).", ""]
-    elif pics:
-        for world, what in (("sim", "training world"), ("proxy", "reality proxy")):
-            if world in pics:
-                f = pics[world]
-                L += [
-                    f"**{what}** ({f['frames']} frames over {f['seconds']:g} s; [GIF]({Path(f['gif']).name})):",
-                    "",
-                    f"![PT-Joint, {what}]({Path(f['png']).name})",
-                    "",
-                ]
+    if pics:
+        L += filmstrip.markdown_lines(pics, label="")
     else:
         L += ["Not rendered (`--no-pictures`, or PT-Joint has no weights here).", ""]
 

@@ -159,3 +159,21 @@ def pictures(
             "seconds": seconds,
         }
     return out
+
+
+def markdown_lines(pics: dict, label: str = "PT-Joint, ") -> list[str]:
+    """The pictures of ``pictures()`` as Markdown beside a report (its folder), or the reason there
+    are none; ``label`` prefixes each world's heading."""
+    if "error" in pics:
+        return [f"No picture: no OpenGL backend for offscreen rendering ({pics['error']}).", ""]
+    lines = []
+    for world, what in (("sim", "training world"), ("proxy", "reality proxy")):
+        if world in pics:
+            f = pics[world]
+            lines += [
+                f"**{label}{what}** ({f['frames']} frames over {f['seconds']:g} s; [GIF]({Path(f['gif']).name})):",
+                "",
+                f"![PT-Joint, {what}]({Path(f['png']).name})",
+                "",
+            ]
+    return lines

@@ -9,6 +9,7 @@ randomization and sensor models on.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -53,3 +54,16 @@ class EvalProtocol:
 
 
 PROTOCOL = EvalProtocol()  # the defaults, for modules that read one value
+
+# The teacher's and the students' target cells (issues 13, 14): each cube size in both directions
+# at the protocol's speed, and command tracking at 55 mm; (cube mm, |omega*| rad/s, direction).
+TARGET_CELLS = [(cube, PROTOCOL.speed, d) for cube in (45, 55, 65) for d in DIRECTIONS]
+TRACKING_CELLS = [(PROTOCOL.cube_size_mm, speed, d) for speed in (0.5, 1.0) for d in DIRECTIONS]
+
+
+def target_protocols(base: EvalProtocol = PROTOCOL) -> dict[str, EvalProtocol]:
+    """The target and tracking cells as protocols, keyed ``55mm_+z_1.5`` (the cards' and JSONs' key)."""
+    return {
+        f"{cube:g}mm_{d}_{speed:g}": dataclasses.replace(base, cube_size_mm=float(cube), speed=speed, direction=d)
+        for cube, speed, d in TARGET_CELLS + TRACKING_CELLS
+    }

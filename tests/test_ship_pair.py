@@ -4,10 +4,10 @@ import json
 
 import pytest
 
-from orca_lerobot.protocol import EvalProtocol
+from orca_lerobot.protocol import TARGET_CELLS, TRACKING_CELLS, EvalProtocol
 from orca_lerobot.rollout.load import load_policy
 from orca_lerobot.rollout.rsl_rl_policy import DirectionPairPolicy
-from orca_lerobot.ship.pair import TARGET_CELLS, TRACKING_CELLS, ship_pair
+from orca_lerobot.ship.pair import ship_pair
 from orca_lerobot.teacher.policy import export_random_actor
 
 

@@ -9,20 +9,15 @@ learning curves in one figure, and the commands that made each number.
 from __future__ import annotations
 
 import csv
-import dataclasses
 import json
 from pathlib import Path
 
 from orca_lerobot.eval.cache import CACHE_DIR
 from orca_lerobot.eval.cell import evaluate_cell
 from orca_lerobot.eval.stats import fmt_ci
-from orca_lerobot.protocol import PROTOCOL, EvalProtocol
+from orca_lerobot.protocol import PROTOCOL, EvalProtocol, target_protocols
 from orca_lerobot.rollout.load import check_finite_weights
 from orca_lerobot.rollout.rsl_rl_policy import PAIR_MEMBERS, export_pair
-
-# The targets' cells: each cube size in both directions at 1.5 rad/s, and command tracking at 55 mm.
-TARGET_CELLS = [(cube, PROTOCOL.speed, d) for cube in (45, 55, 65) for d in ("+z", "-z")]
-TRACKING_CELLS = [(PROTOCOL.cube_size_mm, speed, d) for speed in (0.5, 1.0) for d in ("+z", "-z")]
 
 
 def run_direction(run_dir: Path) -> str:
@@ -51,10 +46,9 @@ def ship_pair(
             if (run / f).exists():
                 (out / sign / f).write_bytes((run / f).read_bytes())
     plot_curves({s: out / s / "learning_curve.csv" for s in by_sign}, out / "learning_curve.png")
-    cells = {}
-    for cube, speed, d in TARGET_CELLS + TRACKING_CELLS:
-        p = dataclasses.replace(protocol, cube_size_mm=float(cube), speed=speed, direction=d)
-        cells[f"{cube:g}mm_{d}_{speed:g}"] = evaluate_cell(out, p, progress=False, cache_dir=cache_dir)
+    cells = {
+        key: evaluate_cell(out, p, progress=False, cache_dir=cache_dir) for key, p in target_protocols(protocol).items()
+    }
     (out / "eval.json").write_text(json.dumps(cells, indent=1, allow_nan=False) + "\n")
     (out / "README.md").write_text(card(out, by_sign, cells, protocol))
     return out

@@ -1,0 +1,125 @@
+"""The measured effect of DAgger (issue 14): the student after behaviour cloning only (round 0)
+and after each DAgger round, beside the teacher that labelled it, on the target and tracking cells
+under the evaluation protocol (32 trials x 60 s, seeds 12345+).
+
+    python scripts/eval_dagger.py                                # outputs/distill/pt_joint
+    python scripts/eval_dagger.py --distill-dir outputs/distill/pt_joint --out reports/dagger
+
+The last round is compared with round 0 in every cell on the same trial seeds (the same cube
+draws and randomization), so the test is paired: Wilcoxon signed-rank, Bonferroni over the cells,
+matched-pairs rank-biserial r (> 0: the last round is better). Writes <out>.md and <out>.json;
+cells are cached in reports/evals/<name> like every other evaluation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import re
+import time
+from pathlib import Path
+
+from orca_lerobot.eval import runner
+from orca_lerobot.eval.stats import bonferroni, compare_paired, fmt_ci
+from orca_lerobot.protocol import PROTOCOL, TARGET_CELLS, target_protocols
+
+STUDENT = Path("checkpoints") / "last" / "pretrained_model"
+
+
+def rounds(distill_dir: Path) -> dict[int, Path]:
+    """Round number -> its student's pretrained_model folder, for the rounds whose student exists."""
+    found = {}
+    for d in (distill_dir / "students").glob("round*"):
+        m = re.fullmatch(r"round(\d+)", d.name)
+        if m and (d / STUDENT / "config.json").is_file():
+            found[int(m.group(1))] = d / STUDENT
+    return dict(sorted(found.items()))
+
+
+def metric_cell(record: dict | None, metric: str) -> str:
+    if record is None:
+        return "n/a"
+    text = fmt_ci(record["ci95"][metric])
+    return f"{text} · DC {record['dc']['mean']:.2f}" if metric == "rpm" else text
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--distill-dir", default="outputs/distill/pt_joint")
+    p.add_argument("--teacher", default="policies/teacher")
+    p.add_argument("--trials", type=int, default=PROTOCOL.trials)
+    p.add_argument("--seconds", type=float, default=PROTOCOL.seconds)
+    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--out", default="reports/dagger")
+    a = p.parse_args()
+    t0 = time.perf_counter()
+    distill_dir = Path(a.distill_dir)
+    students = rounds(distill_dir)
+    if not students:
+        raise SystemExit(f"{distill_dir}: no round's student (students/round<k>/{STUDENT}); run orca-lerobot distill")
+    variant = distill_dir.name
+    policies = {"teacher": Path(a.teacher)} | {f"distill_{variant}_round{k}": f for k, f in students.items()}
+    protocols = target_protocols(dataclasses.replace(PROTOCOL, trials=a.trials, seconds=a.seconds))
+    cells = {
+        (name, key): runner.Cell(name, str(folder), proto)
+        for name, folder in policies.items()
+        for key, proto in protocols.items()
+    }
+    done = runner.run(cells.values(), workers=a.workers)["cells"]
+    records = {k: done[c] for k, c in cells.items()}
+
+    first, last = f"distill_{variant}_round{min(students)}", f"distill_{variant}_round{max(students)}"
+    m = len(protocols)
+    rows = []
+    for key in protocols:
+        metric = "rpm" if any(key == f"{c:g}mm_{d}_{s:g}" for c, s, d in TARGET_CELLS) else "omega_z"
+        row = {"cell": key, "metric": metric, "values": {n: records[(n, key)] for n in policies}}
+        ra, rb = records[(last, key)], records[(first, key)]
+        if ra is not None and rb is not None and len(students) > 1:
+            c = compare_paired(ra["per_trial"][metric], rb["per_trial"][metric])
+            row["last_vs_round0"] = c.to_json() | {"p_bonferroni": bonferroni(c.p, m)}
+        rows.append(row)
+
+    names = list(policies)
+    lines = [
+        f"# DAgger: {variant} after each round ({a.trials} trials x {a.seconds:g} s per cell, seeds {PROTOCOL.seed}+)",
+        "",
+        "RPM cells: mean [95% bootstrap interval] · drops per trial; tracking cells: omega_z (rad/s, signed by",
+        f"the command). Last round vs round 0: paired Wilcoxon on the same seeds, Bonferroni x{m}, r > 0: better.",
+        "",
+        "| cell | metric | " + " | ".join(names) + " | last - round 0 | p (Bonf.) | r |",
+        "|---" * (len(names) + 5) + "|",
+    ]
+    for row in rows:
+        vals = " | ".join(metric_cell(row["values"][n], row["metric"]) for n in names)
+        c = row.get("last_vs_round0")
+        test = (
+            f"{fmt_ci(c['diff'])} | {c['p_bonferroni']:.3g} | {c['effect_r']:+.2f}"
+            if c and c["p"] is not None
+            else "n/a | n/a | n/a"
+        )
+        lines.append(f"| {row['cell']} | {row['metric']} | {vals} | {test} |")
+    wall = time.perf_counter() - t0
+    lines += ["", f"Students: {', '.join(str(f) for f in students.values())}; wall time {wall:.0f} s."]
+    out = Path(a.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.with_suffix(".md").write_text("\n".join(lines) + "\n")
+    slim = [
+        r
+        | {
+            "values": {
+                n: (v and {k: v[k] for k in ("ci95", "rpm", "dc", "dfsr", "omega_z")}) for n, v in r["values"].items()
+            }
+        }
+        for r in rows
+    ]
+    out.with_suffix(".json").write_text(
+        json.dumps({"students": {k: str(v) for k, v in students.items()}, "rows": slim}, indent=1, allow_nan=False)
+        + "\n"
+    )
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup test bench lint demo report report-quick students clean
+.PHONY: setup test bench lint demo report report-quick students distill clean
 
 setup: $(STAMP)
 
@@ -45,6 +45,19 @@ report-quick: setup
 # committed records under reports/evals/<name>/ when the weights are not here).
 students: setup
 	$(PY) scripts/train_students.py --dataset-root outputs/datasets/orca_teacher_55mm --repo-id local/orca_teacher_55mm
+
+# The whole distillation (issue 14): the DAgger rounds of configs/distill/pt_joint.yaml, every PT
+# variant over training seeds 0-2 on the final aggregate, and the DAgger effect on the target cells
+# (reports/dagger.md); each step resumes or reuses what it finished. The students go under
+# $(DISTILL)/ (out of git) until the teacher meets its targets and they replace policies/.
+DISTILL := outputs/distill/pt_joint
+distill: setup
+	@start=$$(date +%s); \
+	$(PY) -m orca_lerobot.cli distill --config configs/distill/pt_joint.yaml && \
+	$(PY) scripts/train_students.py --dataset-root $(DISTILL)/datasets/aggregate2 --repo-id local/distill_pt_joint_aggregate2 \
+		--seeds 0 1 2 --train-root $(DISTILL)/train --policies $(DISTILL)/policies --students $(DISTILL)/ablations && \
+	$(PY) scripts/eval_dagger.py --distill-dir $(DISTILL) && \
+	echo "make distill: wall time $$(( $$(date +%s) - start )) s"
 
 clean:
 	rm -rf $(VENV) *.egg-info

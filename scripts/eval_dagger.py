@@ -20,6 +20,8 @@ import re
 import time
 from pathlib import Path
 
+import numpy as np
+
 from orca_lerobot.eval import runner
 from orca_lerobot.eval.stats import bonferroni, compare_paired, fmt_ci
 from orca_lerobot.protocol import PROTOCOL, TARGET_CELLS, target_protocols
@@ -33,6 +35,17 @@ def rounds(distill_dir: Path) -> dict[int, Path]:
     for d in (distill_dir / "students").glob("round*"):
         m = re.fullmatch(r"round(\d+)", d.name)
         if m and (d / STUDENT / "config.json").is_file():
+            found[int(m.group(1))] = d / STUDENT
+    return dict(sorted(found.items()))
+
+
+def extra_seeds(distill_dir: Path, variant: str) -> dict[int, Path]:
+    """Training seed -> the final dataset's student of that seed (``make distill``'s
+    ``<distill>/train/<variant>_s<k>``, k >= 1; seed 0 is the last round's student)."""
+    found = {}
+    for d in (distill_dir / "train").glob(f"{variant}_s*"):
+        m = re.fullmatch(rf"{variant}_s(\d+)", d.name)
+        if m and int(m.group(1)) > 0 and (d / STUDENT / "config.json").is_file():
             found[int(m.group(1))] = d / STUDENT
     return dict(sorted(found.items()))
 
@@ -59,7 +72,12 @@ def main() -> None:
     if not students:
         raise SystemExit(f"{distill_dir}: no round's student (students/round<k>/{STUDENT}); run orca-lerobot distill")
     variant = distill_dir.name
-    policies = {"teacher": Path(a.teacher)} | {f"distill_{variant}_round{k}": f for k, f in students.items()}
+    seeds = extra_seeds(distill_dir, variant)
+    policies = (
+        {"teacher": Path(a.teacher)}
+        | {f"distill_{variant}_round{k}": f for k, f in students.items()}
+        | {f"distill_{variant}_s{k}": f for k, f in seeds.items()}
+    )
     protocols = target_protocols(dataclasses.replace(PROTOCOL, trials=a.trials, seconds=a.seconds))
     cells = {
         (name, key): runner.Cell(name, str(folder), proto)
@@ -71,14 +89,19 @@ def main() -> None:
 
     first, last = f"distill_{variant}_round{min(students)}", f"distill_{variant}_round{max(students)}"
     m = len(protocols)
+    rpm_cells = {f"{c:g}mm_{d}_{s:g}" for c, s, d in TARGET_CELLS}  # the rest are tracking cells
     rows = []
     for key in protocols:
-        metric = "rpm" if any(key == f"{c:g}mm_{d}_{s:g}" for c, s, d in TARGET_CELLS) else "omega_z"
+        metric = "rpm" if key in rpm_cells else "omega_z"
         row = {"cell": key, "metric": metric, "values": {n: records[(n, key)] for n in policies}}
         ra, rb = records[(last, key)], records[(first, key)]
         if ra is not None and rb is not None and len(students) > 1:
             c = compare_paired(ra["per_trial"][metric], rb["per_trial"][metric])
             row["last_vs_round0"] = c.to_json() | {"p_bonferroni": bonferroni(c.p, m)}
+        finals = [records[(n, key)] for n in [last] + [f"distill_{variant}_s{k}" for k in seeds]]
+        means = [r[metric]["mean"] for r in finals if r is not None and r[metric]["mean"] is not None]
+        if len(means) > 1:  # how far training seeds alone move the last round's cell mean
+            row["seeds"] = {"n": len(means), "mean": float(np.mean(means)), "sd": float(np.std(means, ddof=1))}
         rows.append(row)
 
     names = list(policies)
@@ -88,8 +111,8 @@ def main() -> None:
         "RPM cells: mean [95% bootstrap interval] · drops per trial; tracking cells: omega_z (rad/s, signed by",
         f"the command). Last round vs round 0: paired Wilcoxon on the same seeds, Bonferroni x{m}, r > 0: better.",
         "",
-        "| cell | metric | " + " | ".join(names) + " | last - round 0 | p (Bonf.) | r |",
-        "|---" * (len(names) + 5) + "|",
+        "| cell | metric | " + " | ".join(names) + " | last round, seeds: mean ± sd | last - round 0 | p (Bonf.) | r |",
+        "|---" * (len(names) + 6) + "|",
     ]
     for row in rows:
         vals = " | ".join(metric_cell(row["values"][n], row["metric"]) for n in names)
@@ -99,7 +122,9 @@ def main() -> None:
             if c and c["p"] is not None
             else "n/a | n/a | n/a"
         )
-        lines.append(f"| {row['cell']} | {row['metric']} | {vals} | {test} |")
+        sd = row.get("seeds")
+        spread = f"{sd['mean']:.2f} ± {sd['sd']:.2f} (n={sd['n']})" if sd else "n/a"
+        lines.append(f"| {row['cell']} | {row['metric']} | {vals} | {spread} | {test} |")
     wall = time.perf_counter() - t0
     lines += ["", f"Students: {', '.join(str(f) for f in students.values())}; wall time {wall:.0f} s."]
     out = Path(a.out)

@@ -4,6 +4,13 @@
 # The -z specialist of the general task; configs/teacher.yaml is its +z twin. With a
 # random sign, PPO on this budget learned one direction only (-z at 7 RPM, +z 0.1 RPM after 37 min:
 # runs/teacher_random_sign), so the shipped teacher is the pair, picked by the command's sign.
+#
+# Its plateau (4-5 RPM under the protocol after 100-150 min) is not this task's difficulty: from
+# scratch on the first task's physics (55 mm only, no rate limit, latency or pushes), also with the
+# finger contacts off and a grippier cube (cube friction 1.0, or 0.8-2.0), -z reached 7.4-8.1 RPM on
+# the 20-s curve within 11 min in each of 3 runs and then stayed at 5-8 for 15-40 min; +z from
+# scratch in that same config reached 0.85 RPM in 11 min. The +z specialist's gait was found under
+# the first physics (MuJoCo's max friction combine, no finger contacts) and survived the fine-tune.
 actor: teacher
 run_dir: runs/teacher_neg
 sim:

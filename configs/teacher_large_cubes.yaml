@@ -1,0 +1,35 @@
+# An experiment on the +z specialist, not shipped (orca-lerobot train-teacher --config
+# configs/teacher_large_cubes.yaml): the general +z teacher (configs/teacher.yaml's run) fine-tuned on
+# the larger cubes. Drawn from 45-65 mm, the 65 mm cube sits at the range's edge and the teacher turns
+# it at 2.0 RPM with 8.3 drops per trial. Drawn from 52-66 mm for 50 min on one core, with every
+# reward term at full scale from the start (the actor is trained; only the critic starts fresh),
+# measured under the protocol (32 x 60 s, seeds 12345+, paired on the seeds against the shipped +z):
+#   65 mm: 2.00 -> 5.45 RPM (+3.44 [1.36, 5.63]), drops 8.28 -> 4.34 per trial;
+#   45 mm: 14.75 -> 12.86 RPM, drops 0.31 -> 1.59 (p = 0.005); 55 mm: 14.62 -> 15.16, drops 0.47 -> 1.38.
+# More drops on the nominal cube is the wrong trade for the targets (DC <= 0.1), so it stays a recipe
+# to build on (next: 45-66 mm, or a longer run), not the shipped +z.
+actor: teacher
+run_dir: runs/teacher_pos_big
+init_from: runs/teacher_pos/policy  # the general +z teacher (configs/teacher.yaml)
+sim:
+  num_envs: 256
+  cube_size_mm: 55
+  cube_size_range_mm: [52, 66]  # 65 mm inside the range, not at its edge
+  nthread: 1
+  seed: 5000
+  task:
+    max_step_rad: 0.3  # the hand's rate limit (OrcaHandConfig.max_step_rad), applied in training too
+    latency_steps: 1  # readings 0-1 control step late, per episode
+    command:
+      random_sign: false
+      direction: 1
+      speed_range: [0.5, 1.5]
+      resample_prob: 0.3  # a third of the episodes change speed once: follow the command, not a habit
+    push:
+      prob: 0.01  # about one push per 5 s (HORA, LEAP hand sim)
+    curriculum:
+      iterations: 0  # full scales from the start (a fine-tune)
+      terms: [pos, mag, smooth, vel, act, rate]
+checkpoint_minutes: 3.0
+eval_interval: 50
+action_scale: null

@@ -108,8 +108,9 @@ def main() -> None:
     lines = [
         f"# DAgger: {variant} after each round ({a.trials} trials x {a.seconds:g} s per cell, seeds {PROTOCOL.seed}+)",
         "",
-        "RPM cells: mean [95% bootstrap interval] · drops per trial; tracking cells: omega_z (rad/s, signed by",
-        f"the command). Last round vs round 0: paired Wilcoxon on the same seeds, Bonferroni x{m}, r > 0: better.",
+        f"teacher: {a.teacher} (the labeller). RPM cells: mean [95% bootstrap interval] · drops per trial; tracking",
+        "cells: omega_z (rad/s, signed by the command). Last round vs round 0: paired Wilcoxon on the same seeds,",
+        f"Bonferroni x{m}, r > 0: better. Seeds: the last round (seed 0) and the other seeds.",
         "",
         "| cell | metric | " + " | ".join(names) + " | last round, seeds: mean ± sd | last - round 0 | p (Bonf.) | r |",
         "|---" * (len(names) + 6) + "|",

@@ -7,7 +7,7 @@
 #   65 mm: 2.00 -> 5.45 RPM (+3.44 [1.36, 5.63]), drops 8.28 -> 4.34 per trial;
 #   45 mm: 14.75 -> 12.86 RPM, drops 0.31 -> 1.59 (p = 0.005); 55 mm: 14.62 -> 15.16, drops 0.47 -> 1.38.
 # More drops on the nominal cube is the wrong trade for the targets (DC <= 0.1), so it stays a recipe
-# to build on (next: 45-66 mm, or a longer run), not the shipped +z.
+# to build on (next: 45-66 mm, or a longer run), not the shipped +z. Cells: reports/evals/teacher_large_cubes.
 actor: teacher
 run_dir: runs/teacher_pos_big
 init_from: runs/teacher_pos/policy  # the general +z teacher (configs/teacher.yaml)

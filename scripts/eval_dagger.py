@@ -127,7 +127,8 @@ def main() -> None:
         spread = f"{sd['mean']:.2f} ± {sd['sd']:.2f} (n={sd['n']})" if sd else "n/a"
         lines.append(f"| {row['cell']} | {row['metric']} | {vals} | {spread} | {test} |")
     wall = time.perf_counter() - t0
-    lines += ["", f"Students: {', '.join(str(f) for f in students.values())}; wall time {wall:.0f} s."]
+    used = [*students.values(), *seeds.values()]
+    lines += ["", f"Students: {', '.join(str(f) for f in used)}; wall time {wall:.0f} s."]
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.with_suffix(".md").write_text("\n".join(lines) + "\n")
@@ -140,9 +141,9 @@ def main() -> None:
         }
         for r in rows
     ]
+    folders = {"rounds": {k: str(v) for k, v in students.items()}, "seeds": {k: str(v) for k, v in seeds.items()}}
     out.with_suffix(".json").write_text(
-        json.dumps({"students": {k: str(v) for k, v in students.items()}, "rows": slim}, indent=1, allow_nan=False)
-        + "\n"
+        json.dumps({"students": folders, "rows": slim}, indent=1, allow_nan=False) + "\n"
     )
     print("\n".join(lines))
 

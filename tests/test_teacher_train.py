@@ -181,3 +181,36 @@ def test_a_run_starts_from_a_shipped_actor_and_refuses_another_architecture(tmp_
     assert all(torch.equal(got[k], v) for k, v in load_file(shipped / "model.safetensors").items())
     with pytest.raises(ValueError, match="another architecture"):
         init_actor(fresh, export_random_actor(tmp_path / "big"))  # the paper's (512, 512, 256, 128) actor
+
+
+def test_critic_warmup_holds_the_initial_actor_while_the_critic_learns(tmp_path):
+    """--init_from with critic_warmup_iterations: the fresh critic's first updates must not rewrite
+    the shipped actor (measured: one such update took a 14.6 RPM actor to 6.6)."""
+    import draccus
+
+    from orca_lerobot.rollout.action_space import ActionMap
+    from orca_lerobot.rollout.vecenv import OrcaVecEnv
+    from orca_lerobot.teacher.config import TrainConfig
+    from orca_lerobot.teacher.train import TeacherRunner, export, init_actor
+
+    def runner(name: str) -> TeacherRunner:
+        cfg = draccus.parse(TrainConfig, args=[f"--run_dir={tmp_path / name}", *TINY])
+        amap = ActionMap.from_scale(cfg.action_scale, cfg.sim.task.home_pose())
+        return TeacherRunner(OrcaVecEnv(cfg.sim, actor=cfg.actor, action_map=amap), cfg)
+
+    shipped = export(runner("donor"), tmp_path / "shipped")
+
+    def state(module) -> dict:
+        return {k: v.detach().clone() for k, v in module.state_dict().items()}
+
+    held, free = runner("held"), runner("free")
+    for r in (held, free):
+        init_actor(r, shipped)
+    start_actor, start_critic = state(held.alg.actor), state(held.alg.critic)
+    held.freeze_actor(2)
+    held.learn(num_learning_iterations=2)
+    free.learn(num_learning_iterations=1)
+    assert all(torch.equal(v, start_actor[k]) for k, v in held.alg.actor.state_dict().items())
+    assert any(not torch.equal(v, start_critic[k]) for k, v in held.alg.critic.state_dict().items())
+    assert held.frozen_actor is None  # released once the warm-up's iterations are done
+    assert any(not torch.equal(v, start_actor[k]) for k, v in free.alg.actor.state_dict().items())

@@ -52,6 +52,11 @@ class TrainConfig:
     # the critic and the optimizer start fresh): how a run continues on a machine without the run's
     # local checkpoint, e.g. --init_from policies/teacher/neg. Ignored by --resume.
     init_from: str | None = None
+    # With init_from, the first this many iterations train the critic only (the actor is put back
+    # after each update): the fresh critic's advantages otherwise rewrite a trained actor. Measured
+    # here, one update from the shipped +z actor took the 20-s curve's 55 mm column from 14.6 to 6.6
+    # RPM (runs/teacher_pos_big), from a fine-tuned one to 0.02 (runs/teacher_pos_big2).
+    critic_warmup_iterations: int = 50
     checkpoint_minutes: float = 3.0
     eval_interval: int = 50  # iterations between deterministic evaluations (the learning curve)
     eval_envs: int = 8

@@ -147,6 +147,15 @@ class TeacherRunner(OnPolicyRunner):
         self.last_eval: dict | None = None
         self.env_only_steps_per_s = float("nan")
         self.env.sim.set_progress(self.current_learning_iteration)
+        self.frozen_actor: dict[str, torch.Tensor] | None = None  # critic warm-up (freeze_actor)
+        self.frozen_until = -1
+
+    def freeze_actor(self, until: int) -> None:
+        """Keep the actor as it is now through learning iteration ``until - 1``: each update's actor
+        change is undone, so only the critic (and its optimizer state) learns."""
+        self.frozen_actor = {k: v.detach().clone() for k, v in self.alg.actor.state_dict().items()}
+        self.frozen_until = until
+        print(f"critic warm-up: the actor is held until iteration {until}", flush=True)
 
     # ------------------------------------------------------------------ time and logging
     def wall_minutes(self) -> float:
@@ -156,6 +165,10 @@ class TeacherRunner(OnPolicyRunner):
         """After learning iteration ``it``: the curriculum's next step, the learning curve, the
         progress line, and a checkpoint when one is due or the chunk's budget is spent."""
         cfg = self.train_cfg
+        if self.frozen_actor is not None:
+            self.alg.actor.load_state_dict(self.frozen_actor)  # undo this update's actor change
+            if it + 1 >= self.frozen_until:
+                self.frozen_actor = None
         self.env.sim.set_progress(it + 1)
         self.logger.writer.add_scalar("Curriculum/ramp_scale", cfg.sim.task.curriculum.ramp(it + 1), it)
         steps = cfg.ppo.num_steps_per_env * self.env.num_envs
@@ -341,6 +354,8 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         raise FileExistsError(f"{existing} exists: pass --resume, or choose another run_dir")
     elif cfg.init_from:
         init_actor(runner, cfg.init_from)
+    if cfg.init_from and runner.current_learning_iteration < cfg.critic_warmup_iterations:
+        runner.freeze_actor(cfg.critic_warmup_iterations)  # also when a chunk ended inside the warm-up
     env_only = measure_env_only(env)
     (run_dir / "throughput.json").write_text(json.dumps({"env_only_steps_per_s": round(env_only)}) + "\n")
     print(f"env-only throughput: {env_only:.0f} env steps/s (random actions, no learning)", flush=True)

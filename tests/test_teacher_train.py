@@ -25,6 +25,20 @@ TINY = [
 ]
 
 
+def tiny_runner(run_dir: Path):
+    """A TeacherRunner at the TINY sizes, in-process."""
+    import draccus
+
+    from orca_lerobot.rollout.action_space import ActionMap
+    from orca_lerobot.rollout.vecenv import OrcaVecEnv
+    from orca_lerobot.teacher.config import TrainConfig
+    from orca_lerobot.teacher.train import TeacherRunner
+
+    cfg = draccus.parse(TrainConfig, args=[f"--run_dir={run_dir}", *TINY])
+    amap = ActionMap.from_scale(cfg.action_scale, cfg.sim.task.home_pose())
+    return TeacherRunner(OrcaVecEnv(cfg.sim, actor=cfg.actor, action_map=amap), cfg)
+
+
 def iterations(log: Path) -> list[int]:
     return [int(m) for m in re.findall(r"\] it (\d+) \|", log.read_text())] if log.exists() else []
 
@@ -159,23 +173,14 @@ def test_residual_actions_are_around_home_and_ship_with_the_policy(tmp_path):
 
 def test_a_run_starts_from_a_shipped_actor_and_refuses_another_architecture(tmp_path):
     """--init_from: how a run continues where only the shipped weights are (runs/ is local state)."""
-    import draccus
     import pytest
     from safetensors.torch import load_file
 
-    from orca_lerobot.rollout.action_space import ActionMap
-    from orca_lerobot.rollout.vecenv import OrcaVecEnv
-    from orca_lerobot.teacher.config import TrainConfig
     from orca_lerobot.teacher.policy import export_random_actor
-    from orca_lerobot.teacher.train import TeacherRunner, export, init_actor
+    from orca_lerobot.teacher.train import export, init_actor
 
-    def runner(name: str) -> TeacherRunner:
-        cfg = draccus.parse(TrainConfig, args=[f"--run_dir={tmp_path / name}", *TINY])
-        amap = ActionMap.from_scale(cfg.action_scale, cfg.sim.task.home_pose())
-        return TeacherRunner(OrcaVecEnv(cfg.sim, actor=cfg.actor, action_map=amap), cfg)
-
-    shipped = export(runner("donor"), tmp_path / "shipped")
-    fresh = runner("fresh")
+    shipped = export(tiny_runner(tmp_path / "donor"), tmp_path / "shipped")
+    fresh = tiny_runner(tmp_path / "fresh")
     init_actor(fresh, shipped)
     got = fresh.alg.get_policy().state_dict()
     assert all(torch.equal(got[k], v) for k, v in load_file(shipped / "model.safetensors").items())
@@ -186,24 +191,14 @@ def test_a_run_starts_from_a_shipped_actor_and_refuses_another_architecture(tmp_
 def test_critic_warmup_holds_the_initial_actor_while_the_critic_learns(tmp_path):
     """--init_from with critic_warmup_iterations: the fresh critic's first updates must not rewrite
     the shipped actor (measured: one such update took a 14.6 RPM actor to 6.6)."""
-    import draccus
+    from orca_lerobot.teacher.train import export, init_actor
 
-    from orca_lerobot.rollout.action_space import ActionMap
-    from orca_lerobot.rollout.vecenv import OrcaVecEnv
-    from orca_lerobot.teacher.config import TrainConfig
-    from orca_lerobot.teacher.train import TeacherRunner, export, init_actor
-
-    def runner(name: str) -> TeacherRunner:
-        cfg = draccus.parse(TrainConfig, args=[f"--run_dir={tmp_path / name}", *TINY])
-        amap = ActionMap.from_scale(cfg.action_scale, cfg.sim.task.home_pose())
-        return TeacherRunner(OrcaVecEnv(cfg.sim, actor=cfg.actor, action_map=amap), cfg)
-
-    shipped = export(runner("donor"), tmp_path / "shipped")
+    shipped = export(tiny_runner(tmp_path / "donor"), tmp_path / "shipped")
 
     def state(module) -> dict:
         return {k: v.detach().clone() for k, v in module.state_dict().items()}
 
-    held, free = runner("held"), runner("free")
+    held, free = tiny_runner(tmp_path / "held"), tiny_runner(tmp_path / "free")
     for r in (held, free):
         init_actor(r, shipped)
     start_actor, start_critic = state(held.alg.actor), state(held.alg.critic)

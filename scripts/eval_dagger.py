@@ -25,8 +25,9 @@ import numpy as np
 from orca_lerobot.eval import runner
 from orca_lerobot.eval.stats import bonferroni, compare_paired, fmt_ci
 from orca_lerobot.protocol import PROTOCOL, TARGET_CELLS, target_protocols
+from orca_lerobot.ship.pt import PRETRAINED
 
-STUDENT = Path("checkpoints") / "last" / "pretrained_model"
+STUDENT = PRETRAINED  # a train-pt output folder's policy
 
 
 def rounds(distill_dir: Path) -> dict[int, Path]:

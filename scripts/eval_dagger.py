@@ -27,28 +27,27 @@ from orca_lerobot.eval.stats import bonferroni, compare_paired, fmt_ci
 from orca_lerobot.protocol import PROTOCOL, TARGET_CELLS, target_protocols
 from orca_lerobot.ship.pt import PRETRAINED
 
-STUDENT = PRETRAINED  # a train-pt output folder's policy
+
+def numbered(folder: Path, prefix: str) -> dict[int, Path]:
+    """k -> ``folder/<prefix><k>/`` + train-pt's policy path, for each such run whose policy was
+    written (a run killed mid-training has no config.json), in numeric order."""
+    found = {}
+    for d in folder.glob(f"{prefix}*"):
+        m = re.fullmatch(rf"{re.escape(prefix)}(\d+)", d.name)
+        if m and (d / PRETRAINED / "config.json").is_file():
+            found[int(m.group(1))] = d / PRETRAINED
+    return dict(sorted(found.items()))
 
 
 def rounds(distill_dir: Path) -> dict[int, Path]:
     """Round number -> its student's pretrained_model folder, for the rounds whose student exists."""
-    found = {}
-    for d in (distill_dir / "students").glob("round*"):
-        m = re.fullmatch(r"round(\d+)", d.name)
-        if m and (d / STUDENT / "config.json").is_file():
-            found[int(m.group(1))] = d / STUDENT
-    return dict(sorted(found.items()))
+    return numbered(distill_dir / "students", "round")
 
 
 def extra_seeds(distill_dir: Path, variant: str) -> dict[int, Path]:
     """Training seed -> the final dataset's student of that seed (``make distill``'s
     ``<distill>/train/<variant>_s<k>``, k >= 1; seed 0 is the last round's student)."""
-    found = {}
-    for d in (distill_dir / "train").glob(f"{variant}_s*"):
-        m = re.fullmatch(rf"{variant}_s(\d+)", d.name)
-        if m and int(m.group(1)) > 0 and (d / STUDENT / "config.json").is_file():
-            found[int(m.group(1))] = d / STUDENT
-    return dict(sorted(found.items()))
+    return {k: f for k, f in numbered(distill_dir / "train", f"{variant}_s").items() if k > 0}
 
 
 def metric_cell(record: dict | None, metric: str) -> str:
@@ -71,7 +70,7 @@ def main() -> None:
     distill_dir = Path(a.distill_dir)
     students = rounds(distill_dir)
     if not students:
-        raise SystemExit(f"{distill_dir}: no round's student (students/round<k>/{STUDENT}); run orca-lerobot distill")
+        raise SystemExit(f"{distill_dir}: no round's student (students/round<k>/{PRETRAINED}): run distill")
     variant = distill_dir.name
     seeds = extra_seeds(distill_dir, variant)
     policies = (

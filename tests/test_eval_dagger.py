@@ -18,13 +18,13 @@ def _policy(folder: Path) -> Path:
 
 def test_rounds_and_seeds_found_only_when_finished(tmp_path):
     d = tmp_path / "pt_joint"
-    r0 = _policy(d / "students" / "round0" / eval_dagger.STUDENT)
-    r10 = _policy(d / "students" / "round10" / eval_dagger.STUDENT)
-    (d / "students" / "round1" / eval_dagger.STUDENT).mkdir(parents=True)  # killed mid-training: no config
+    r0 = _policy(d / "students" / "round0" / eval_dagger.PRETRAINED)
+    r10 = _policy(d / "students" / "round10" / eval_dagger.PRETRAINED)
+    (d / "students" / "round1" / eval_dagger.PRETRAINED).mkdir(parents=True)  # killed mid-training: no config
     (d / "students" / "round_old").mkdir()
-    s2 = _policy(d / "train" / "pt_joint_s2" / eval_dagger.STUDENT)
-    _policy(d / "train" / "pt_joint_s0" / eval_dagger.STUDENT)  # seed 0 is the last round's student
-    _policy(d / "train" / "pt_motor_s1" / eval_dagger.STUDENT)  # another variant
+    s2 = _policy(d / "train" / "pt_joint_s2" / eval_dagger.PRETRAINED)
+    _policy(d / "train" / "pt_joint_s0" / eval_dagger.PRETRAINED)  # seed 0 is the last round's student
+    _policy(d / "train" / "pt_motor_s1" / eval_dagger.PRETRAINED)  # another variant
     assert eval_dagger.rounds(d) == {0: r0, 10: r10}
     assert list(eval_dagger.rounds(d)) == [0, 10]  # numeric order, not "round10" < "round2"
     assert eval_dagger.extra_seeds(d, "pt_joint") == {2: s2}

@@ -1,14 +1,17 @@
 """The measured effect of DAgger (issue 14): the student after behaviour cloning only (round 0)
-and after each DAgger round, beside the teacher that labelled it, on the target and tracking cells
-under the evaluation protocol (32 trials x 60 s, seeds 12345+).
+and after each DAgger round, at every training seed the loop trained (``extra_seeds``), beside the
+teacher that labelled it, on the target and tracking cells under the evaluation protocol (32 trials
+x 60 s, seeds 12345+).
 
     python scripts/eval_dagger.py                                # outputs/distill/pt_joint
     python scripts/eval_dagger.py --distill-dir outputs/distill/pt_joint --out reports/dagger
 
 The last round is compared with round 0 in every cell on the same trial seeds (the same cube
-draws and randomization), so the test is paired: Wilcoxon signed-rank, Bonferroni over the cells,
-matched-pairs rank-biserial r (> 0: the last round is better). Writes <out>.md and <out>.json;
-cells are cached in reports/evals/<name> like every other evaluation.
+draws and randomization), so the test is paired: each trial's value averaged over the training
+seeds both rounds have, Wilcoxon signed-rank, Bonferroni over the cells, matched-pairs
+rank-biserial r (> 0: the last round is better). Beside it, the sd of the cell mean over training
+seeds: a round's effect smaller than that is not told from a seed's. Writes <out>.md and
+<out>.json; cells are cached in reports/evals/<name> like every other evaluation.
 """
 
 from __future__ import annotations
@@ -39,15 +42,21 @@ def numbered(folder: Path, prefix: str) -> dict[int, Path]:
     return dict(sorted(found.items()))
 
 
-def rounds(distill_dir: Path) -> dict[int, Path]:
-    """Round number -> its student's pretrained_model folder, for the rounds whose student exists."""
-    return numbered(distill_dir / "students", "round")
+def rounds(distill_dir: Path) -> dict[int, dict[int, Path]]:
+    """Round number -> {training seed -> its student's pretrained_model folder}, for the rounds whose
+    acting student (seed 0, ``students/round<k>``) exists; the loop's ``extra_seeds`` are
+    ``students/round<k>_s<j>``."""
+    students = distill_dir / "students"
+    return {k: {0: f} | numbered(students, f"round{k}_s") for k, f in numbered(students, "round").items()}
 
 
-def extra_seeds(distill_dir: Path, variant: str) -> dict[int, Path]:
-    """Training seed -> the final dataset's student of that seed (``make distill``'s
-    ``<distill>/train/<variant>_s<k>``, k >= 1; seed 0 is the last round's student)."""
-    return {k: f for k, f in numbered(distill_dir / "train", f"{variant}_s").items() if k > 0}
+def record_name(variant: str, k: int, seed: int) -> str:
+    return f"distill_{variant}_round{k}" + (f"_s{seed}" if seed else "")
+
+
+def seed_mean(records: list[dict], metric: str) -> list[float]:
+    """Per trial, the mean over training seeds (the trials are paired across seeds by their seed)."""
+    return np.mean([r["per_trial"][metric] for r in records], axis=0).tolist()
 
 
 def metric_cell(record: dict | None, metric: str) -> str:
@@ -72,12 +81,9 @@ def main() -> None:
     if not students:
         raise SystemExit(f"{distill_dir}: no round's student (students/round<k>/{PRETRAINED}): run distill")
     variant = distill_dir.name
-    seeds = extra_seeds(distill_dir, variant)
-    policies = (
-        {"teacher": Path(a.teacher)}
-        | {f"distill_{variant}_round{k}": f for k, f in students.items()}
-        | {f"distill_{variant}_s{k}": f for k, f in seeds.items()}
-    )
+    policies = {"teacher": Path(a.teacher)} | {
+        record_name(variant, k, j): f for k, seeds in students.items() for j, f in seeds.items()
+    }
     protocols = target_protocols(dataclasses.replace(PROTOCOL, trials=a.trials, seconds=a.seconds))
     cells = {
         (name, key): runner.Cell(name, str(folder), proto)
@@ -87,21 +93,24 @@ def main() -> None:
     done = runner.run(cells.values(), workers=a.workers)["cells"]
     records = {k: done[c] for k, c in cells.items()}
 
-    first, last = f"distill_{variant}_round{min(students)}", f"distill_{variant}_round{max(students)}"
+    first, last = min(students), max(students)
+    shared = sorted(set(students[first]) & set(students[last]))  # the seeds both rounds have
     m = len(protocols)
     rpm_cells = {f"{c:g}mm_{d}_{s:g}" for c, s, d in TARGET_CELLS}  # the rest are tracking cells
     rows = []
     for key in protocols:
         metric = "rpm" if key in rpm_cells else "omega_z"
         row = {"cell": key, "metric": metric, "values": {n: records[(n, key)] for n in policies}}
-        ra, rb = records[(last, key)], records[(first, key)]
-        if ra is not None and rb is not None and len(students) > 1:
-            c = compare_paired(ra["per_trial"][metric], rb["per_trial"][metric])
-            row["last_vs_round0"] = c.to_json() | {"p_bonferroni": bonferroni(c.p, m)}
-        finals = [records[(n, key)] for n in [last] + [f"distill_{variant}_s{k}" for k in seeds]]
-        means = [r[metric]["mean"] for r in finals if r is not None and r[metric]["mean"] is not None]
-        if len(means) > 1:  # how far training seeds alone move the last round's cell mean
-            row["seeds"] = {"n": len(means), "mean": float(np.mean(means)), "sd": float(np.std(means, ddof=1))}
+        per_round = {k: [records[(record_name(variant, k, j), key)] for j in seeds] for k, seeds in students.items()}
+        row["rounds"] = {}
+        for k, recs in per_round.items():  # how far training seeds alone move a round's cell mean
+            means = [r[metric]["mean"] for r in recs if r is not None and r[metric]["mean"] is not None]
+            sd = float(np.std(means, ddof=1)) if len(means) > 1 else None
+            row["rounds"][k] = {"n": len(means), "mean": float(np.mean(means)) if means else None, "sd": sd}
+        pick = {k: [records[(record_name(variant, k, j), key)] for j in shared] for k in (first, last)}
+        if last != first and all(r is not None for rs in pick.values() for r in rs):
+            c = compare_paired(seed_mean(pick[last], metric), seed_mean(pick[first], metric))
+            row["last_vs_round0"] = c.to_json() | {"p_bonferroni": bonferroni(c.p, m), "seeds": shared}
         rows.append(row)
 
     names = list(policies)
@@ -109,11 +118,16 @@ def main() -> None:
         f"# DAgger: {variant} after each round ({a.trials} trials x {a.seconds:g} s per cell, seeds {PROTOCOL.seed}+)",
         "",
         f"teacher: {a.teacher} (the labeller). RPM cells: mean [95% bootstrap interval] · drops per trial; tracking",
-        "cells: omega_z (rad/s, signed by the command). Last round vs round 0: paired Wilcoxon on the same seeds,",
-        f"Bonferroni x{m}, r > 0: better. Seeds: the last round (seed 0) and the other seeds.",
+        "cells: omega_z (rad/s, signed by the command). Per round: mean ± sd of the cell mean over its training",
+        f"seeds. Last round vs round 0: each trial averaged over seeds {shared}, paired Wilcoxon on the same trial",
+        f"seeds, Bonferroni x{m}, r > 0: better.",
         "",
-        "| cell | metric | " + " | ".join(names) + " | last round, seeds: mean ± sd | last - round 0 | p (Bonf.) | r |",
-        "|---" * (len(names) + 6) + "|",
+        "| cell | metric | "
+        + " | ".join(names)
+        + " | "
+        + " | ".join(f"round {k}: seeds" for k in students)
+        + " | last - round 0 | p (Bonf.) | r |",
+        "|---" * (len(names) + len(students) + 5) + "|",
     ]
     for row in rows:
         vals = " | ".join(metric_cell(row["values"][n], row["metric"]) for n in names)
@@ -123,11 +137,13 @@ def main() -> None:
             if c and c["p"] is not None
             else "n/a | n/a | n/a"
         )
-        sd = row.get("seeds")
-        spread = f"{sd['mean']:.2f} ± {sd['sd']:.2f} (n={sd['n']})" if sd else "n/a"
+        spread = " | ".join(
+            f"{r['mean']:.2f} ± {r['sd']:.2f} (n={r['n']})" if r["sd"] is not None else "n/a"
+            for r in row["rounds"].values()
+        )
         lines.append(f"| {row['cell']} | {row['metric']} | {vals} | {spread} | {test} |")
     wall = time.perf_counter() - t0
-    used = [*students.values(), *seeds.values()]
+    used = [f for seeds in students.values() for f in seeds.values()]
     lines += ["", f"Students: {', '.join(str(f) for f in used)}; wall time {wall:.0f} s."]
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -141,7 +157,7 @@ def main() -> None:
         }
         for r in rows
     ]
-    folders = {"rounds": {k: str(v) for k, v in students.items()}, "seeds": {k: str(v) for k, v in seeds.items()}}
+    folders = {k: {j: str(f) for j, f in seeds.items()} for k, seeds in students.items()}
     out.with_suffix(".json").write_text(
         json.dumps({"students": folders, "rows": slim}, indent=1, allow_nan=False) + "\n"
     )

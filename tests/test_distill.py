@@ -181,6 +181,19 @@ def test_two_rounds_then_kills_in_round_1_resume_at_round_1(pair_teacher, tmp_pa
     state = json.loads((Path(cfg.out_dir) / D.STATE).read_text())
     assert len(state["runs"]) == 4 and [r["first_round"] for r in state["runs"]] == [0, 1, 1, None]
 
+    # more training seeds added to the finished loop: every round's student again at seed 1, on the
+    # same data, nothing else redone; they never act (the next round's actor stays seed 0's)
+    finished = {p: digest(p) for p in (D.round_root(cfg, 1), D.aggregate_root(cfg, 1), D.student_dir(cfg, 1))}
+    with pytest.raises(D.DistillError, match="extra_seeds"):
+        D.distill(dataclasses.replace(cfg, extra_seeds=[cfg.seed]))
+    D.distill(dataclasses.replace(cfg, extra_seeds=[1]))
+    for folder, files in finished.items():
+        assert digest(folder) == files, folder
+    for k in (0, 1):
+        seeded = json.loads((D.student_policy(cfg, k, 1) / "train_config.json").read_text())
+        assert seeded["seed"] == 1 and seeded["dataset"]["root"] == str(D.train_dataset(cfg, k)[1])
+    assert D.student_dir(cfg, 1, 1).name == "round1_s1" and D.student_dir(cfg, 1, cfg.seed) == D.student_dir(cfg, 1)
+
 
 # ---------------------------------------------------------------------------------------------- leftovers
 def _partial(root: Path, command: str):

@@ -1,5 +1,5 @@
-"""scripts/eval_dagger.py finds what the distillation finished: each round's student, and the final
-dataset's other training seeds, never a round whose train-pt left no policy."""
+"""scripts/eval_dagger.py finds what the distillation finished: each round's student at every
+training seed, never a student whose train-pt left no policy."""
 
 import importlib.util
 from pathlib import Path
@@ -22,9 +22,10 @@ def test_rounds_and_seeds_found_only_when_finished(tmp_path):
     r10 = _policy(d / "students" / "round10" / eval_dagger.PRETRAINED)
     (d / "students" / "round1" / eval_dagger.PRETRAINED).mkdir(parents=True)  # killed mid-training: no config
     (d / "students" / "round_old").mkdir()
-    s2 = _policy(d / "train" / "pt_joint_s2" / eval_dagger.PRETRAINED)
-    _policy(d / "train" / "pt_joint_s0" / eval_dagger.PRETRAINED)  # seed 0 is the last round's student
-    _policy(d / "train" / "pt_motor_s1" / eval_dagger.PRETRAINED)  # another variant
-    assert eval_dagger.rounds(d) == {0: r0, 10: r10}
+    s2 = _policy(d / "students" / "round10_s2" / eval_dagger.PRETRAINED)
+    _policy(d / "students" / "round1_s1" / eval_dagger.PRETRAINED)  # a seed of a round without its student
+    (d / "students" / "round0_s1" / eval_dagger.PRETRAINED).mkdir(parents=True)  # killed mid-training
+    assert eval_dagger.rounds(d) == {0: {0: r0}, 10: {0: r10, 2: s2}}
     assert list(eval_dagger.rounds(d)) == [0, 10]  # numeric order, not "round10" < "round2"
-    assert eval_dagger.extra_seeds(d, "pt_joint") == {2: s2}
+    assert eval_dagger.record_name("pt_joint", 10, 2) == "distill_pt_joint_round10_s2"
+    assert eval_dagger.record_name("pt_joint", 0, 0) == "distill_pt_joint_round0"  # seed 0: its old name

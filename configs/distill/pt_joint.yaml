@@ -18,7 +18,11 @@ train_args: []
 #  - its normalization statistics come from the aggregate (train-pt fine-tuning keeps the previous
 #    processors' statistics, those of round 0 alone);
 #  - on this budget it costs a few minutes a round, little beside the round's collection.
-seed: 0  # train-pt's seed (the three training seeds are scripts/train_students.py --seeds on the final dataset)
+seed: 0  # train-pt's seed of the student that acts in the next round
+# Every round's student again at these training seeds, on the same data (students/round<k>_s<j>;
+# they never act): without them a round's effect is not told from a seed's (scripts/eval_dagger.py).
+# Measured with seed 0 alone: 3 seeds of the round-2 student spread sd 1.4 RPM per cell.
+extra_seeds: [1, 2]
 out_dir: outputs/distill/pt_joint
 repo_id: local/distill_pt_joint
 episodes: null  # null: each recipe's own

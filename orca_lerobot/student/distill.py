@@ -13,6 +13,8 @@ Everything is written under ``out_dir``::
     datasets/round<k>       collect's output for round k (one recipe per round: datasets/recipes/)
     datasets/aggregate<k>   rounds 0..k merged (k >= 1; round 0 trains on datasets/round0)
     students/round<k>       train-pt's output folder; its last checkpoint acts in round k + 1
+    students/round<k>_s<j>  the same round's student at training seed j (``extra_seeds``): how far
+                            a round's effect stands out of the seed's
 
 A phase is recorded as started before it runs and as done only after it finished (a round's
 dataset only after ``collect`` returned uninterrupted *and* ``validate-dataset`` passed), so a
@@ -55,7 +57,10 @@ class DistillConfig:
     student: str = "configs/pt/pt_joint.yaml"  # the variant file (train-pt --config_path)
     budget: str | None = "configs/pt/budgets/cpu.yaml"  # train-pt values given as flags (None: the file's)
     train_args: list[str] = field(default_factory=list)  # more train-pt flags, last (they win)
-    seed: int = 0  # train-pt's seed, every round
+    seed: int = 0  # train-pt's seed, every round (the student that acts in the next round)
+    # More training seeds of every round's student, trained after it on the same data; they never
+    # act. DAgger's effect is told from a seed's only with these (scripts/eval_dagger.py).
+    extra_seeds: list[int] = field(default_factory=list)
     out_dir: str = "outputs/distill/pt_joint"
     repo_id: str = "local/distill_pt_joint"  # round k: <repo_id>_round<k>, aggregates <repo_id>_aggregate<k>
     # Overrides of every recipe (quick runs, tests); None keeps the recipe's value.
@@ -82,12 +87,14 @@ def train_dataset(cfg: DistillConfig, k: int) -> tuple[str, Path]:
     return f"{cfg.repo_id}_aggregate{k}", aggregate_root(cfg, k)
 
 
-def student_dir(cfg: DistillConfig, k: int) -> Path:
-    return Path(cfg.out_dir) / "students" / f"round{k}"
+def student_dir(cfg: DistillConfig, k: int, seed: int | None = None) -> Path:
+    """Round k's student at ``seed`` (None or cfg.seed: the one that acts in round k + 1)."""
+    extra = seed is not None and seed != cfg.seed
+    return Path(cfg.out_dir) / "students" / (f"round{k}_s{seed}" if extra else f"round{k}")
 
 
-def student_policy(cfg: DistillConfig, k: int) -> Path:
-    return student_dir(cfg, k) / "checkpoints" / "last" / "pretrained_model"
+def student_policy(cfg: DistillConfig, k: int, seed: int | None = None) -> Path:
+    return student_dir(cfg, k, seed) / "checkpoints" / "last" / "pretrained_model"
 
 
 def collect_command(cfg: DistillConfig, k: int) -> str:
@@ -97,8 +104,9 @@ def collect_command(cfg: DistillConfig, k: int) -> str:
 
 def fingerprint(cfg: DistillConfig) -> dict[str, str]:
     """What a resumed loop must share with the one that wrote the state: every setting that changes the data
-    or the students (progress aside) and the text of every recipe and config file it reads."""
-    settings = {k: v for k, v in dataclasses.asdict(cfg).items() if k != "progress"}
+    or the students (progress aside; extra seeds may be added to a finished loop) and the text of every
+    recipe and config file it reads."""
+    settings = {k: v for k, v in dataclasses.asdict(cfg).items() if k not in ("progress", "extra_seeds")}
     out = {f"config.{k}": json.dumps(v, sort_keys=True) for k, v in settings.items()}
     for path in [*cfg.recipes, cfg.student, *([cfg.budget] if cfg.budget else [])]:
         out[f"file {path}"] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
@@ -311,48 +319,59 @@ def run_aggregate(cfg: DistillConfig, state: dict, k: int) -> None:
     set_phase(cfg, state, k, "aggregate", status="done", root=str(out), seconds=round(time.perf_counter() - t0, 2))
 
 
-def train_args(cfg: DistillConfig, k: int) -> list[str]:
+def train_args(cfg: DistillConfig, k: int, seed: int | None = None) -> list[str]:
     """train-pt's arguments for round k: the variant file, the budget, the round's dataset, then ``train_args``.
 
     From scratch every round (configs/distill/pt_joint.yaml says why)."""
     from orca_lerobot.student.variants import budget_flags, read_budget
 
     repo_id, root = train_dataset(cfg, k)
+    seed = cfg.seed if seed is None else seed
     return [
         f"--config_path={cfg.student}",
         *(budget_flags(read_budget(cfg.budget)) if cfg.budget else []),
         f"--dataset.repo_id={repo_id}",
         f"--dataset.root={root}",
-        f"--seed={cfg.seed}",
-        f"--output_dir={student_dir(cfg, k)}",
-        f"--job_name=distill_round{k}",
+        f"--seed={seed}",
+        f"--output_dir={student_dir(cfg, k, seed)}",
+        f"--job_name=distill_round{k}" + (f"_s{seed}" if seed != cfg.seed else ""),
         *cfg.train_args,
     ]
 
 
-def run_train(cfg: DistillConfig, state: dict, k: int) -> None:
+def train_phase(seed: int | None) -> str:
+    """The state's name of a train phase: "train" (the acting student), "train_s<j>" (an extra seed)."""
+    return "train" if seed is None else f"train_s{seed}"
+
+
+def run_train(cfg: DistillConfig, state: dict, k: int, seed: int | None = None) -> None:
     from orca_lerobot.student.train import main as train_pt
 
-    run = student_dir(cfg, k)
-    clear_student_leftover(run, phase(state, k, "train").get("status") == "started")
-    args = train_args(cfg, k)
-    set_phase(cfg, state, k, "train", status="started", output_dir=str(run), args=args)
+    name, run, policy = train_phase(seed), student_dir(cfg, k, seed), student_policy(cfg, k, seed)
+    clear_student_leftover(run, phase(state, k, name).get("status") == "started")
+    args = train_args(cfg, k, seed)
+    set_phase(cfg, state, k, name, status="started", output_dir=str(run), args=args)
     t0 = time.perf_counter()
     argv = sys.argv
     try:
         train_pt(args)
     finally:
         sys.argv = argv
-    if not (student_policy(cfg, k) / "config.json").is_file():
-        raise DistillError(f"round {k}: train-pt left no {student_policy(cfg, k)}/config.json")
-    set_phase(cfg, state, k, "train", status="done", output_dir=str(run), seconds=round(time.perf_counter() - t0, 2))
+    if not (policy / "config.json").is_file():
+        raise DistillError(f"round {k}: train-pt left no {policy}/config.json")
+    set_phase(cfg, state, k, name, status="done", output_dir=str(run), seconds=round(time.perf_counter() - t0, 2))
 
 
-def phases(k: int) -> list[str]:
-    return ["collect", "train"] if k == 0 else ["collect", "aggregate", "train"]
+def phases(cfg: DistillConfig, k: int) -> list[str]:
+    data = ["collect", "train"] if k == 0 else ["collect", "aggregate", "train"]
+    return data + [train_phase(s) for s in cfg.extra_seeds]
 
 
-RUNNERS = {"collect": run_collect, "aggregate": run_aggregate, "train": run_train}
+def run_phase(cfg: DistillConfig, state: dict, k: int, name: str) -> None:
+    if name.startswith("train_s"):
+        run_train(cfg, state, k, int(name.removeprefix("train_s")))
+    else:
+        {"collect": run_collect, "aggregate": run_aggregate, "train": run_train}[name](cfg, state, k)
 
 
 def _duration(s: float) -> str:
@@ -370,28 +389,30 @@ def distill(cfg: DistillConfig) -> dict[str, Any]:
     for path in [*cfg.recipes, cfg.student, *([cfg.budget] if cfg.budget else [])]:
         if not Path(path).is_file():
             raise DistillError(f"{path}: file not found")
+    if cfg.seed in cfg.extra_seeds or len(set(cfg.extra_seeds)) < len(cfg.extra_seeds):
+        raise DistillError(f"extra_seeds {cfg.extra_seeds}: each once, and not seed ({cfg.seed})")
     for k in range(len(cfg.recipes)):
         round_collect_config(cfg, k)  # every recipe parses before the first minute of work
     state = load_state(cfg)
     check_teacher(cfg)
-    first = next((k for k in range(len(cfg.recipes)) if not done(state, k, "train")), None)
+    first = next((k for k in range(len(cfg.recipes)) if not all(done(state, k, p) for p in phases(cfg, k))), None)
     if first is None:
         print(f"distill: every round of {cfg.out_dir} is done ({Path(cfg.out_dir) / STATE})")
     elif state["rounds"]:
         print(f"distill: resuming {cfg.out_dir} at round {first}, phase "
-              f"{next(p for p in phases(first) if not done(state, first, p))}")  # fmt: skip
+              f"{next(p for p in phases(cfg, first) if not done(state, first, p))}")  # fmt: skip
     state["runs"].append({"started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "first_round": first})
     save_state(cfg, state)
     for k in range(first if first is not None else len(cfg.recipes), len(cfg.recipes)):
-        todo = phases(k)
+        todo = phases(cfg, k)
         bar = tqdm(total=len(todo), desc=f"distill round {k}/{len(cfg.recipes) - 1}", unit="phase",
                    disable=not cfg.progress)  # fmt: skip
         for name in todo:
             if not done(state, k, name):
                 bar.set_postfix_str(name)
-                if name == "train":
+                if name.startswith("train"):
                     torch.set_num_threads(threads)
-                RUNNERS[name](cfg, state, k)
+                run_phase(cfg, state, k, name)
             bar.update(1)
         bar.close()
     wall = time.perf_counter() - t0

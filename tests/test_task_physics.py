@@ -12,7 +12,6 @@ from orca_lerobot.command import CommandShaper
 from orca_lerobot.sim import task as T
 from orca_lerobot.sim.batch import CubeRotationBatch, SimConfig
 from orca_lerobot.sim.model import CUBE_DENSITY, DECIMATION, ModelConfig, build_model, check_cube_size
-from orca_lerobot.sim.randomize import CubeSizeDraw
 
 NO_DR = dataclasses.replace(SimConfig(), randomization=dataclasses.replace(SimConfig().randomization, enabled=False))
 
@@ -85,22 +84,6 @@ def test_fingers_collide_with_each_other_and_the_home_pose_is_free():
         worst = min(worst, *gaps)
     margin = ModelConfig().hand_contact_margin
     assert -0.002 < worst < margin + 0.0005  # they meet (within the contact margin), < 2 mm inside
-
-
-def test_a_focus_range_takes_its_share_of_the_size_draws():
-    draw = CubeSizeDraw((45.0, 66.0), focus_mm=(60.0, 66.0), focus_prob=0.5)
-    rng = np.random.default_rng(0)
-    sizes = np.array([draw.draw(rng) for _ in range(4000)])
-    assert sizes.min() >= 45 and sizes.max() <= 66
-    # uniform over 45-66 puts 6/21 of the draws at >= 60 mm; half from the focus: 0.5 + 0.5 * 6/21
-    assert abs(np.mean(sizes >= 60) - (0.5 + 0.5 * 6 / 21)) < 0.03
-    plain = CubeSizeDraw((45.0, 66.0))
-    a, b = np.random.default_rng(1), np.random.default_rng(1)
-    assert plain.draw(a) == b.uniform(45.0, 66.0)  # no focus: the stream of a plain uniform draw
-    with pytest.raises(ValueError, match="cube_size_focus_mm"):
-        CubeSizeDraw((45.0, 65.0), focus_prob=0.5)
-    with pytest.raises(ValueError, match="cube_size_range_mm"):
-        _batch(num_envs=2, cube_size_focus_mm=(60.0, 66.0), cube_size_focus_prob=0.5)
 
 
 def test_cube_size_outside_the_range_is_refused():

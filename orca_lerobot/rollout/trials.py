@@ -47,8 +47,6 @@ def trial_sim_config(
         num_envs=trials,
         cube_size_mm=cube_size_mm,
         cube_size_range_mm=None,  # a trial's cube is the one asked for, not the training range
-        cube_size_focus_mm=None,
-        cube_size_focus_prob=0.0,
         seed=seed,
         trial_mode=True,
         nthread=nthread,

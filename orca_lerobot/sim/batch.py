@@ -30,7 +30,7 @@ from orca_lerobot.sim.model import (
 from orca_lerobot.sim.observations import CameraPoseModel
 from orca_lerobot.sim.pregrasp import PregraspTable
 from orca_lerobot.sim.proxy import PROXY, build_proxy_model, proxy_motor_encoder
-from orca_lerobot.sim.randomize import CubeSizeDraw, RandomizationConfig, Randomizer
+from orca_lerobot.sim.randomize import RandomizationConfig, Randomizer
 from orca_lerobot.sim.rotations import (
     angular_velocity,
     canonical,
@@ -51,9 +51,6 @@ class SimConfig:
     # Training: each reset draws the cube's edge from this range (mm), through per-env model fields;
     # None: every env keeps cube_size_mm.
     cube_size_range_mm: tuple[float, float] | None = None
-    # With the range: this share of the draws comes from cube_size_focus_mm instead (CubeSizeDraw).
-    cube_size_focus_mm: tuple[float, float] | None = None
-    cube_size_focus_prob: float = 0.0
     hand_contacts: bool = True  # finger-finger and finger-palm contacts (model.hand_contact_pairs)
     # "sim": the training model; "proxy": orca_sim's mesh hand with fixed mismatches (sim.proxy),
     # a world no policy was trained in. The task's geometry (p*, the pre-grasp) is the same in both.
@@ -69,15 +66,6 @@ class SimConfig:
 
 
 WORLDS = ("sim", "proxy")
-
-
-def cube_size_draw(cfg: SimConfig) -> CubeSizeDraw | None:
-    """The config's per-reset cube size draw (None: every env keeps cube_size_mm)."""
-    if cfg.cube_size_range_mm is None:
-        if cfg.cube_size_focus_prob > 0:
-            raise ValueError("sim.cube_size_focus_prob needs sim.cube_size_range_mm")
-        return None
-    return CubeSizeDraw(tuple(cfg.cube_size_range_mm), cfg.cube_size_focus_mm, cfg.cube_size_focus_prob)
 
 
 def default_threads() -> int:
@@ -116,7 +104,7 @@ class CubeRotationBatch:
             cfg.randomization,
             self.model,
             self.batch,
-            cube_size_draw(cfg) if self.has_cube else None,
+            cfg.cube_size_range_mm if self.has_cube else None,
             mcfg.hand_friction,
         )
         self.joint_sensors = JointSensors(cfg.joint_sensor, n, CONTROL_DT)

@@ -27,31 +27,6 @@ class RandomizationConfig:
     cube_mass_scale: tuple[float, float] = (0.5, 1.5)  # paper: object mass 0.5-1.5x
 
 
-@dataclass(frozen=True)
-class CubeSizeDraw:
-    """Where each reset's cube edge (mm) comes from: uniform over ``range_mm``, or, with probability
-    ``focus_prob``, over ``focus_mm``, a sub-range the policy needs more of (the large cubes: drawn
-    from 52-66 mm the +z teacher kept its 65 mm skill, from 45-66 mm it lost it)."""
-
-    range_mm: tuple[float, float]
-    focus_mm: tuple[float, float] | None = None
-    focus_prob: float = 0.0
-
-    def __post_init__(self) -> None:
-        for v in (*self.range_mm, *(self.focus_mm or ())):
-            check_cube_size(v)
-        if not 0.0 <= self.focus_prob <= 1.0:
-            raise ValueError(f"cube_size_focus_prob must be in [0, 1], got {self.focus_prob}")
-        if self.focus_prob > 0 and self.focus_mm is None:
-            raise ValueError("cube_size_focus_prob > 0 needs cube_size_focus_mm")
-
-    def draw(self, rng: np.random.Generator) -> float:
-        """One edge; without a focus, exactly one uniform draw (older runs' streams unchanged)."""
-        if self.focus_mm is not None and self.focus_prob > 0 and rng.uniform() < self.focus_prob:
-            return float(rng.uniform(*self.focus_mm))
-        return float(rng.uniform(*self.range_mm))
-
-
 def _log_uniform(rng: np.random.Generator, lo_hi: tuple[float, float], n: int) -> np.ndarray:
     lo, hi = np.log(lo_hi)
     return np.exp(rng.uniform(lo, hi, n))
@@ -65,14 +40,16 @@ class Randomizer:
         cfg: RandomizationConfig,
         model: mujoco.MjModel,
         batch: mujoco.batch.Batch,
-        cube_size: CubeSizeDraw | None = None,
+        cube_size_range_mm: tuple[float, float] | None = None,
         hand_friction: float = 1.0,
     ):
-        """``cube_size``: each reset draws the cube's edge from it (None: the model's cube);
-        ``hand_friction``: the hand material's nominal friction (ModelConfig)."""
+        """``cube_size_range_mm``: each reset draws the cube's edge uniformly from it (None: the
+        model's cube); ``hand_friction``: the hand material's nominal friction (ModelConfig)."""
         self.cfg = cfg
         self.model = model
-        self.size_draw = cube_size
+        self.size_range = cube_size_range_mm
+        for v in cube_size_range_mm or ():
+            check_cube_size(v)
         self.hand_friction = hand_friction
         cube = model.body("cube").id if _has(model, "cube") else -1
         self.cube_body = cube
@@ -91,7 +68,7 @@ class Randomizer:
                 "actuator_biasprm",
             )
         }
-        self.sized = sized = cube_size is not None and cube >= 0
+        self.sized = sized = cube_size_range_mm is not None and cube >= 0
         names = list(self.nominal) if cfg.enabled or sized else []
         names += list(CUBE_GEOMETRY_FIELDS) if sized else []
         self.fields = {name: batch.expand(name) for name in names}
@@ -119,7 +96,7 @@ class Randomizer:
         c, f, nom, p = self.cfg, self.fields, self.nominal, self.params
         if self.sized:
             for i in ids:  # drawn first and from its own call, so a draw does not depend on DR
-                p["cube_size_mm"][i] = self.size_draw.draw(rngs[i])
+                p["cube_size_mm"][i] = rngs[i].uniform(*self.size_range)
         if not c.enabled:
             self._write_mass(ids)
             self.batch.set_const(ids)

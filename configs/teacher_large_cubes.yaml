@@ -7,7 +7,12 @@
 #   65 mm: 2.00 -> 5.45 RPM (+3.44 [1.36, 5.63]), drops 8.28 -> 4.34 per trial;
 #   45 mm: 14.75 -> 12.86 RPM, drops 0.31 -> 1.59 (p = 0.005); 55 mm: 14.62 -> 15.16, drops 0.47 -> 1.38.
 # More drops on the nominal cube is the wrong trade for the targets (DC <= 0.1), so it stays a recipe
-# to build on (next: 45-66 mm, or a longer run), not the shipped +z. Cells: reports/evals/teacher_large_cubes.
+# to build on, not the shipped +z. Cells: reports/evals/teacher_large_cubes.
+# Two follow-ups, each with the 50-iteration critic warm-up (curve numbers, 8 envs x 20 s): this
+# run's actor on 45-66 mm: 65 mm fell 10.7 -> 0.5 RPM by iteration 250; the shipped +z actor on
+# 45-66 mm with half of the draws from 60-66 mm (a focus range, commit e31c761, reverted: 45 mm fell 12.0 -> 4.7-7.2
+# RPM and 55 mm drops rose 0 -> 0.75-1.6 per 20 s in 26 min while 65 mm stayed at 2.7-3.6
+# (4.2 at the start)). One actor that keeps the small cubes and learns the large one was not found.
 actor: teacher
 run_dir: runs/teacher_pos_big
 init_from: runs/teacher_pos/policy  # the general +z teacher (configs/teacher.yaml)

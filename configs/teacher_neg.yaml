@@ -11,6 +11,10 @@
 # the 20-s curve within 11 min in each of 3 runs and then stayed at 5-8 for 15-40 min; +z from
 # scratch in that same config reached 0.85 RPM in 11 min. The +z specialist's gait was found under
 # the first physics (MuJoCo's max friction combine, no finger contacts) and survived the fine-tune.
+# Started from the +z actor instead (--init_from policies/teacher/pos, its first 50 iterations
+# training only the critic, seed 6000): the +z gait was gone within 100 iterations of the release
+# (+z 12.3 -> 0.04 RPM on the curve) and -z stayed at 0.18-0.19 RPM through 11 min, where this
+# config from scratch had reached 5.0 RPM at 12.8 min.
 actor: teacher
 run_dir: runs/teacher_neg
 sim:

@@ -5,12 +5,14 @@ x 60 s, seeds 12345+).
 
     python scripts/eval_dagger.py                                # outputs/distill/pt_joint
     python scripts/eval_dagger.py --distill-dir outputs/distill/pt_joint --out reports/dagger
+    python scripts/eval_dagger.py --longer outputs/distill/pt_joint/longer   # + students trained longer
 
 The last round is compared with round 0 in every cell on the same trial seeds (the same cube
 draws and randomization), so the test is paired: each trial's value averaged over the training
 seeds both rounds have, Wilcoxon signed-rank, Bonferroni over the cells, matched-pairs
 rank-biserial r (> 0: the last round is better). Beside it, the sd of the cell mean over training
-seeds: a round's effect smaller than that is not told from a seed's. Writes <out>.md and
+seeds: a round's effect smaller than that is not told from a seed's. ``--longer`` adds the final
+dataset's students at a longer budget, tested against the last round the same way. Writes <out>.md and
 <out>.json; cells are cached in reports/evals/<name> like every other evaluation.
 """
 
@@ -28,16 +30,16 @@ import numpy as np
 from orca_lerobot.eval import runner
 from orca_lerobot.eval.stats import bonferroni, compare_paired, fmt_ci
 from orca_lerobot.protocol import PROTOCOL, TARGET_CELLS, target_protocols
-from orca_lerobot.ship.pt import PRETRAINED
+from orca_lerobot.ship.pt import PRETRAINED, is_finished
 
 
 def numbered(folder: Path, prefix: str) -> dict[int, Path]:
-    """k -> ``folder/<prefix><k>/`` + train-pt's policy path, for each such run whose policy was
-    written (a run killed mid-training has no config.json), in numeric order."""
+    """k -> ``folder/<prefix><k>/`` + train-pt's policy path, for each such run that finished
+    (a run still training, or killed, has only an earlier step's checkpoint), in numeric order."""
     found = {}
     for d in folder.glob(f"{prefix}*"):
         m = re.fullmatch(rf"{re.escape(prefix)}(\d+)", d.name)
-        if m and (d / PRETRAINED / "config.json").is_file():
+        if m and is_finished(d):
             found[int(m.group(1))] = d / PRETRAINED
     return dict(sorted(found.items()))
 
@@ -50,8 +52,9 @@ def rounds(distill_dir: Path) -> dict[int, dict[int, Path]]:
     return {k: {0: f} | numbered(students, f"round{k}_s") for k, f in numbered(students, "round").items()}
 
 
-def record_name(variant: str, k: int, seed: int) -> str:
-    return f"distill_{variant}_round{k}" + (f"_s{seed}" if seed else "")
+def record_name(variant: str, group: str, seed: int) -> str:
+    """``distill_<variant>_<group>`` for seed 0 (a round's acting student), ``..._s<j>`` for the others."""
+    return f"distill_{variant}_{group}" + (f"_s{seed}" if seed else "")
 
 
 def seed_mean(records: list[dict], metric: str) -> list[float]:
@@ -66,10 +69,25 @@ def metric_cell(record: dict | None, metric: str) -> str:
     return f"{text} · DC {record['dc']['mean']:.2f}" if metric == "rpm" else text
 
 
+def spread(records: list[dict | None], metric: str) -> dict:
+    """The cell mean over training seeds: how far seeds alone move it."""
+    means = [r[metric]["mean"] for r in records if r is not None and r[metric]["mean"] is not None]
+    return {
+        "n": len(means),
+        "mean": float(np.mean(means)) if means else None,
+        "sd": float(np.std(means, ddof=1)) if len(means) > 1 else None,
+    }
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--distill-dir", default="outputs/distill/pt_joint")
     p.add_argument("--teacher", default="policies/teacher")
+    p.add_argument(
+        "--longer",
+        help="a scripts/train_students.py --train-root of the final aggregate at a longer budget (--steps): "
+        "its <variant>_s<j> students are tested against the last round at the same seeds",
+    )
     p.add_argument("--trials", type=int, default=PROTOCOL.trials)
     p.add_argument("--seconds", type=float, default=PROTOCOL.seconds)
     p.add_argument("--workers", type=int, default=None)
@@ -81,8 +99,16 @@ def main() -> None:
     if not students:
         raise SystemExit(f"{distill_dir}: no round's student (students/round<k>/{PRETRAINED}): run distill")
     variant = distill_dir.name
+    first, last = f"round{min(students)}", f"round{max(students)}"
+    groups = {f"round{k}": seeds for k, seeds in students.items()}
+    tests = [(last, first)] if last != first else []
+    if a.longer:
+        groups["longer"] = numbered(Path(a.longer), f"{variant}_s")
+        if not groups["longer"]:
+            raise SystemExit(f"--longer {a.longer}: no {variant}_s<j>/{PRETRAINED}")
+        tests.append(("longer", last))
     policies = {"teacher": Path(a.teacher)} | {
-        record_name(variant, k, j): f for k, seeds in students.items() for j, f in seeds.items()
+        record_name(variant, g, j): f for g, seeds in groups.items() for j, f in seeds.items()
     }
     protocols = target_protocols(dataclasses.replace(PROTOCOL, trials=a.trials, seconds=a.seconds))
     cells = {
@@ -93,57 +119,55 @@ def main() -> None:
     done = runner.run(cells.values(), workers=a.workers)["cells"]
     records = {k: done[c] for k, c in cells.items()}
 
-    first, last = min(students), max(students)
-    shared = sorted(set(students[first]) & set(students[last]))  # the seeds both rounds have
     m = len(protocols)
     rpm_cells = {f"{c:g}mm_{d}_{s:g}" for c, s, d in TARGET_CELLS}  # the rest are tracking cells
     rows = []
     for key in protocols:
         metric = "rpm" if key in rpm_cells else "omega_z"
-        row = {"cell": key, "metric": metric, "values": {n: records[(n, key)] for n in policies}}
-        per_round = {k: [records[(record_name(variant, k, j), key)] for j in seeds] for k, seeds in students.items()}
-        row["rounds"] = {}
-        for k, recs in per_round.items():  # how far training seeds alone move a round's cell mean
-            means = [r[metric]["mean"] for r in recs if r is not None and r[metric]["mean"] is not None]
-            sd = float(np.std(means, ddof=1)) if len(means) > 1 else None
-            row["rounds"][k] = {"n": len(means), "mean": float(np.mean(means)) if means else None, "sd": sd}
-        pick = {k: [records[(record_name(variant, k, j), key)] for j in shared] for k in (first, last)}
-        if last != first and all(r is not None for rs in pick.values() for r in rs):
-            c = compare_paired(seed_mean(pick[last], metric), seed_mean(pick[first], metric))
-            row["last_vs_round0"] = c.to_json() | {"p_bonferroni": bonferroni(c.p, m), "seeds": shared}
+        row = {"cell": key, "metric": metric, "values": {n: records[(n, key)] for n in policies}, "tests": {}}
+        of = {g: {j: records[(record_name(variant, g, j), key)] for j in seeds} for g, seeds in groups.items()}
+        row["groups"] = {g: spread(list(recs.values()), metric) for g, recs in of.items()}
+        for ga, gb in tests:
+            shared = sorted(set(of[ga]) & set(of[gb]))  # the seeds both have
+            pa, pb = [of[ga][j] for j in shared], [of[gb][j] for j in shared]
+            if shared and all(r is not None for r in pa + pb):
+                c = compare_paired(seed_mean(pa, metric), seed_mean(pb, metric))
+                row["tests"][f"{ga} - {gb}"] = c.to_json() | {"p_bonferroni": bonferroni(c.p, m), "seeds": shared}
         rows.append(row)
 
     names = list(policies)
+    tested = [f"{ga} - {gb}" for ga, gb in tests]
     lines = [
         f"# DAgger: {variant} after each round ({a.trials} trials x {a.seconds:g} s per cell, seeds {PROTOCOL.seed}+)",
         "",
         f"teacher: {a.teacher} (the labeller). RPM cells: mean [95% bootstrap interval] · drops per trial; tracking",
-        "cells: omega_z (rad/s, signed by the command). Per round: mean ± sd of the cell mean over its training",
-        f"seeds. Last round vs round 0: each trial averaged over seeds {shared}, paired Wilcoxon on the same trial",
-        f"seeds, Bonferroni x{m}, r > 0: better.",
+        "cells: omega_z (rad/s, signed by the command). Per group (a round, or the longer budget): mean ± sd of the",
+        "cell mean over its training seeds. Tests (A - B): each trial averaged over the seeds both have, paired",
+        f"Wilcoxon on the same trial seeds, Bonferroni x{m}, r > 0: A is better.",
         "",
         "| cell | metric | "
         + " | ".join(names)
         + " | "
-        + " | ".join(f"round {k}: seeds" for k in students)
-        + " | last - round 0 | p (Bonf.) | r |",
-        "|---" * (len(names) + len(students) + 5) + "|",
+        + " | ".join(f"{g}: seeds" for g in groups)
+        + "".join(f" | {t} | p (Bonf.) | r" for t in tested)
+        + " |",
+        "|---" * (2 + len(names) + len(groups) + 3 * len(tested)) + "|",
     ]
     for row in rows:
         vals = " | ".join(metric_cell(row["values"][n], row["metric"]) for n in names)
-        c = row.get("last_vs_round0")
-        test = (
-            f"{fmt_ci(c['diff'])} | {c['p_bonferroni']:.3g} | {c['effect_r']:+.2f}"
-            if c and c["p"] is not None
-            else "n/a | n/a | n/a"
-        )
-        spread = " | ".join(
+        sds = " | ".join(
             f"{r['mean']:.2f} ± {r['sd']:.2f} (n={r['n']})" if r["sd"] is not None else "n/a"
-            for r in row["rounds"].values()
+            for r in row["groups"].values()
         )
-        lines.append(f"| {row['cell']} | {row['metric']} | {vals} | {spread} | {test} |")
+        test = "".join(
+            f" | {fmt_ci(c['diff'])} | {c['p_bonferroni']:.3g} | {c['effect_r']:+.2f}"
+            if (c := row["tests"].get(t)) and c["p"] is not None
+            else " | n/a | n/a | n/a"
+            for t in tested
+        )
+        lines.append(f"| {row['cell']} | {row['metric']} | {vals} | {sds}{test} |")
     wall = time.perf_counter() - t0
-    used = [f for seeds in students.values() for f in seeds.values()]
+    used = [f for seeds in groups.values() for f in seeds.values()]
     lines += ["", f"Students: {', '.join(str(f) for f in used)}; wall time {wall:.0f} s."]
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -157,7 +181,7 @@ def main() -> None:
         }
         for r in rows
     ]
-    folders = {k: {j: str(f) for j, f in seeds.items()} for k, seeds in students.items()}
+    folders = {g: {j: str(f) for j, f in seeds.items()} for g, seeds in groups.items()}
     out.with_suffix(".json").write_text(
         json.dumps({"students": folders, "rows": slim}, indent=1, allow_nan=False) + "\n"
     )

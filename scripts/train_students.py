@@ -38,6 +38,7 @@ from pathlib import Path
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
 from orca_lerobot.protocol import PROTOCOL  # noqa: E402
+from orca_lerobot.ship.pt import is_finished  # noqa: E402
 from orca_lerobot.student.variants import (  # noqa: E402
     CONFIG_DIR,
     CPU_BUDGET,
@@ -151,16 +152,14 @@ def log_path(run: Path) -> Path:
 
 def finished_as_asked(run: Path, name: str, seed: int, args: argparse.Namespace, extra: list[str]) -> bool:
     """Whether ``run`` is a finished run that this script made with these train-pt arguments (its log's first line)."""
-    last, log = run / "checkpoints" / "last", log_path(run)
-    step, cfg = last / "training_state" / "training_step.json", last / "pretrained_model" / "train_config.json"
-    if not (step.is_file() and cfg.is_file() and log.is_file()):
+    log = log_path(run)
+    if not (is_finished(run) and log.is_file()):
         return False
     with log.open() as f:
         first = f.readline().rstrip("\n")
-    finished = json.loads(step.read_text())["step"] == json.loads(cfg.read_text()).get("steps")
     expected = train_args(name, seed, args, extra)
     prefix = len(train_command(name, seed, args, extra)) - len(expected)  # interpreter, -m, module, train-pt
-    return finished and shlex.split(first)[prefix:] == expected
+    return shlex.split(first)[prefix:] == expected
 
 
 def is_train_pt_run(run: Path) -> bool:

@@ -10,9 +10,13 @@ eval_dagger = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(eval_dagger)
 
 
-def _policy(folder: Path) -> Path:
+def _policy(folder: Path, step: int = 1500) -> Path:
+    """train-pt's checkpoint at ``step`` of a 1,500-step run."""
     folder.mkdir(parents=True)
     (folder / "config.json").write_text('{"type": "pt"}')
+    (folder / "train_config.json").write_text('{"steps": 1500}')
+    (folder.parent / "training_state").mkdir()
+    (folder.parent / "training_state" / "training_step.json").write_text(f'{{"step": {step}}}')
     return folder
 
 
@@ -20,12 +24,12 @@ def test_rounds_and_seeds_found_only_when_finished(tmp_path):
     d = tmp_path / "pt_joint"
     r0 = _policy(d / "students" / "round0" / eval_dagger.PRETRAINED)
     r10 = _policy(d / "students" / "round10" / eval_dagger.PRETRAINED)
-    (d / "students" / "round1" / eval_dagger.PRETRAINED).mkdir(parents=True)  # killed mid-training: no config
+    _policy(d / "students" / "round1" / eval_dagger.PRETRAINED, step=500)  # still training: an early checkpoint
     (d / "students" / "round_old").mkdir()
     s2 = _policy(d / "students" / "round10_s2" / eval_dagger.PRETRAINED)
     _policy(d / "students" / "round1_s1" / eval_dagger.PRETRAINED)  # a seed of a round without its student
-    (d / "students" / "round0_s1" / eval_dagger.PRETRAINED).mkdir(parents=True)  # killed mid-training
+    (d / "students" / "round0_s1" / eval_dagger.PRETRAINED).mkdir(parents=True)  # killed before its first save
     assert eval_dagger.rounds(d) == {0: {0: r0}, 10: {0: r10, 2: s2}}
     assert list(eval_dagger.rounds(d)) == [0, 10]  # numeric order, not "round10" < "round2"
-    assert eval_dagger.record_name("pt_joint", 10, 2) == "distill_pt_joint_round10_s2"
-    assert eval_dagger.record_name("pt_joint", 0, 0) == "distill_pt_joint_round0"  # seed 0: its old name
+    assert eval_dagger.record_name("pt_joint", "round10", 2) == "distill_pt_joint_round10_s2"
+    assert eval_dagger.record_name("pt_joint", "round0", 0) == "distill_pt_joint_round0"  # seed 0: its old name

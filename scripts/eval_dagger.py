@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import scipy.stats as sps
 
 from orca_lerobot.eval import runner
 from orca_lerobot.eval.stats import bonferroni, compare_paired, fmt_ci
@@ -60,6 +61,15 @@ def record_name(variant: str, group: str, seed: int) -> str:
 def seed_mean(records: list[dict], metric: str) -> list[float]:
     """Per trial, the mean over training seeds (the trials are paired across seeds by their seed)."""
     return np.mean([r["per_trial"][metric] for r in records], axis=0).tolist()
+
+
+def seed_level_p(a: list[dict], b: list[dict], metric: str) -> float | None:
+    """Welch's t on the seeds' cell means (the seed as the unit: what a new seed would do); None
+    below 2 seeds a side. With 3 a side it has little power: the trial-paired test is the main one."""
+    ma, mb = ([r[metric]["mean"] for r in g] for g in (a, b))
+    if min(len(ma), len(mb)) < 2:
+        return None
+    return float(sps.ttest_ind(ma, mb, equal_var=False).pvalue)
 
 
 def metric_cell(record: dict | None, metric: str) -> str:
@@ -132,7 +142,11 @@ def main() -> None:
             pa, pb = [of[ga][j] for j in shared], [of[gb][j] for j in shared]
             if shared and all(r is not None for r in pa + pb):
                 c = compare_paired(seed_mean(pa, metric), seed_mean(pb, metric))
-                row["tests"][f"{ga} - {gb}"] = c.to_json() | {"p_bonferroni": bonferroni(c.p, m), "seeds": shared}
+                row["tests"][f"{ga} - {gb}"] = c.to_json() | {
+                    "p_bonferroni": bonferroni(c.p, m),
+                    "seeds": shared,
+                    "p_seeds": seed_level_p(pa, pb, metric),
+                }
         rows.append(row)
 
     names = list(policies)
@@ -143,15 +157,16 @@ def main() -> None:
         f"teacher: {a.teacher} (the labeller). RPM cells: mean [95% bootstrap interval] · drops per trial; tracking",
         "cells: omega_z (rad/s, signed by the command). Per group (a round, or the longer budget): mean ± sd of the",
         "cell mean over its training seeds. Tests (A - B): each trial averaged over the seeds both have, paired",
-        f"Wilcoxon on the same trial seeds, Bonferroni x{m}, r > 0: A is better.",
+        f"Wilcoxon on the same trial seeds, Bonferroni x{m}, r > 0: A is better; p (seeds): Welch's t on the",
+        "seeds' cell means, uncorrected (the seed as the unit; little power at 3 a side).",
         "",
         "| cell | metric | "
         + " | ".join(names)
         + " | "
         + " | ".join(f"{g}: seeds" for g in groups)
-        + "".join(f" | {t} | p (Bonf.) | r" for t in tested)
+        + "".join(f" | {t} | p (Bonf.) | r | p (seeds)" for t in tested)
         + " |",
-        "|---" * (2 + len(names) + len(groups) + 3 * len(tested)) + "|",
+        "|---" * (2 + len(names) + len(groups) + 4 * len(tested)) + "|",
     ]
     for row in rows:
         vals = " | ".join(metric_cell(row["values"][n], row["metric"]) for n in names)
@@ -160,9 +175,10 @@ def main() -> None:
             for r in row["groups"].values()
         )
         test = "".join(
-            f" | {fmt_ci(c['diff'])} | {c['p_bonferroni']:.3g} | {c['effect_r']:+.2f}"
+            f" | {fmt_ci(c['diff'])} | {c['p_bonferroni']:.3g} | {c['effect_r']:+.2f} | "
+            + ("n/a" if c["p_seeds"] is None else f"{c['p_seeds']:.2g}")
             if (c := row["tests"].get(t)) and c["p"] is not None
-            else " | n/a | n/a | n/a"
+            else " | n/a | n/a | n/a | n/a"
             for t in tested
         )
         lines.append(f"| {row['cell']} | {row['metric']} | {vals} | {sds}{test} |")

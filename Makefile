@@ -47,8 +47,10 @@ students: setup
 	$(PY) scripts/train_students.py --dataset-root outputs/datasets/orca_teacher_55mm --repo-id local/orca_teacher_55mm
 
 # The whole distillation (issue 14): the DAgger rounds of configs/distill/pt_joint.yaml (each
-# round's student at seeds 0-2), every PT variant over training seeds 0-2 on the final aggregate, and the DAgger effect on the target cells
-# (reports/dagger.md); each step resumes or reuses what it finished. The students go under
+# round's student at seeds 0-2), every PT variant over training seeds 0-2 on the final aggregate
+# (pt_joint's repeat round 2's, a few minutes each: the train step stays one loop over the
+# variants), and the DAgger effect on the target cells (reports/dagger.md); each step resumes or
+# reuses what it finished. The students go under
 # $(DISTILL)/ (out of git) until the teacher meets its targets and they replace policies/.
 DISTILL := outputs/distill/pt_joint
 distill: setup

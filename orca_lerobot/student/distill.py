@@ -345,9 +345,10 @@ def train_phase(seed: int | None) -> str:
 
 
 def run_train(cfg: DistillConfig, state: dict, k: int, seed: int | None = None) -> None:
+    from orca_lerobot.ship.pt import is_finished
     from orca_lerobot.student.train import main as train_pt
 
-    name, run, policy = train_phase(seed), student_dir(cfg, k, seed), student_policy(cfg, k, seed)
+    name, run = train_phase(seed), student_dir(cfg, k, seed)
     clear_student_leftover(run, phase(state, k, name).get("status") == "started")
     args = train_args(cfg, k, seed)
     set_phase(cfg, state, k, name, status="started", output_dir=str(run), args=args)
@@ -357,8 +358,8 @@ def run_train(cfg: DistillConfig, state: dict, k: int, seed: int | None = None) 
         train_pt(args)
     finally:
         sys.argv = argv
-    if not (policy / "config.json").is_file():
-        raise DistillError(f"round {k}: train-pt left no {policy}/config.json")
+    if not is_finished(run):
+        raise DistillError(f"round {k}: train-pt left no checkpoint of its last step in {run}/checkpoints/last")
     set_phase(cfg, state, k, name, status="done", output_dir=str(run), seconds=round(time.perf_counter() - t0, 2))
 
 

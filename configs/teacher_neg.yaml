@@ -15,6 +15,8 @@
 # training only the critic, seed 6000): the +z gait was gone within 100 iterations of the release
 # (+z 12.3 -> 0.04 RPM on the curve) and -z stayed at 0.18-0.19 RPM through 11 min, where this
 # config from scratch had reached 5.0 RPM at 12.8 min.
+# Two more seeds from scratch (8000, 9000; 27 min each): the same plateau, 5.8 RPM at the end of
+# both, after 8.2 RPM with drops at 2 min (seed 8000) while the holding terms were still ramping in.
 actor: teacher
 run_dir: runs/teacher_neg
 sim:

@@ -31,7 +31,8 @@ import scipy.stats as sps
 from orca_lerobot.eval import runner
 from orca_lerobot.eval.stats import bonferroni, compare_paired, fmt_ci
 from orca_lerobot.protocol import PROTOCOL, TARGET_CELLS, target_protocols
-from orca_lerobot.ship.pt import PRETRAINED, is_finished
+from orca_lerobot.ship.pt import PRETRAINED
+from orca_lerobot.student.train import is_finished
 
 
 def numbered(folder: Path, prefix: str) -> dict[int, Path]:

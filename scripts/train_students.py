@@ -38,7 +38,7 @@ from pathlib import Path
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
 from orca_lerobot.protocol import PROTOCOL  # noqa: E402
-from orca_lerobot.ship.pt import is_finished  # noqa: E402
+from orca_lerobot.student.train import is_finished  # noqa: E402
 from orca_lerobot.student.variants import (  # noqa: E402
     CONFIG_DIR,
     CPU_BUDGET,

@@ -47,16 +47,6 @@ def is_pt_run(run_dir: str | Path) -> bool:
     return cfg.is_file() and json.loads(cfg.read_text()).get("type") == "pt"
 
 
-def is_finished(run_dir: str | Path) -> bool:
-    """Whether the run's last checkpoint is its final step: train-pt saves every ``save_freq`` steps,
-    so a run killed mid-training also has a loadable ``checkpoints/last``."""
-    last = Path(run_dir) / "checkpoints" / "last"
-    step, cfg = last / "training_state" / "training_step.json", last / "pretrained_model" / "train_config.json"
-    if not (step.is_file() and cfg.is_file()):
-        return False
-    return json.loads(step.read_text())["step"] == json.loads(cfg.read_text()).get("steps")
-
-
 def ship_pt(
     run_dir: str | Path,
     out: str | Path,

@@ -345,7 +345,7 @@ def train_phase(seed: int | None) -> str:
 
 
 def run_train(cfg: DistillConfig, state: dict, k: int, seed: int | None = None) -> None:
-    from orca_lerobot.ship.pt import is_finished
+    from orca_lerobot.student.train import is_finished
     from orca_lerobot.student.train import main as train_pt
 
     name, run = train_phase(seed), student_dir(cfg, k, seed)

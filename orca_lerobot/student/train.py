@@ -23,6 +23,7 @@ batch.  Only the main process writes the output folder.
 """
 
 import csv
+import json
 import logging
 import time
 from pathlib import Path
@@ -30,6 +31,16 @@ from pathlib import Path
 import numpy as np
 import torch
 from tqdm import tqdm
+
+
+def is_finished(run_dir: str | Path) -> bool:
+    """Whether the run's last checkpoint is its final step: train-pt saves every ``save_freq`` steps,
+    so a run killed mid-training also has a loadable ``checkpoints/last``."""
+    last = Path(run_dir) / "checkpoints" / "last"
+    step, cfg = last / "training_state" / "training_step.json", last / "pretrained_model" / "train_config.json"
+    if not (step.is_file() and cfg.is_file()):
+        return False
+    return json.loads(step.read_text())["step"] == json.loads(cfg.read_text()).get("steps")
 
 
 def autocast_dtype(policy_cfg) -> torch.dtype | None:

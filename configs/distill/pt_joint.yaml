@@ -21,7 +21,7 @@ train_args: []
 seed: 0  # train-pt's seed of the student that acts in the next round
 # Every round's student again at these training seeds, on the same data (students/round<k>_s<j>;
 # they never act): without them a round's effect is not told from a seed's (scripts/eval_dagger.py).
-# Measured with seed 0 alone: 3 seeds of the round-2 student spread sd 1.4 RPM per cell.
+# Measured: seeds alone move a target cell's mean by 1.3-4.3 RPM (sd over 3 seeds, reports/dagger.md).
 extra_seeds: [1, 2]
 out_dir: outputs/distill/pt_joint
 repo_id: local/distill_pt_joint

@@ -68,6 +68,7 @@ def collect_dataset(cfg: DemoConfig) -> dict:
 def train_student(cfg: DemoConfig) -> tuple[Path, str]:
     import torch
 
+    from orca_lerobot.student.train import last_pretrained
     from orca_lerobot.student.train import main as train_pt
 
     torch.set_num_threads(len(os.sched_getaffinity(0)))  # collection left it at one
@@ -91,7 +92,7 @@ def train_student(cfg: DemoConfig) -> tuple[Path, str]:
     ]
     train_pt(args)
     origin = f"fine-tuned from the shipped {cfg.pt_init}" if start.startswith("--policy.path") else "from scratch"
-    return run / "checkpoints" / "last" / "pretrained_model", origin
+    return last_pretrained(run), origin
 
 
 def evaluate_all(cfg: DemoConfig, student: Path) -> dict[str, dict]:

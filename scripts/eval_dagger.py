@@ -31,8 +31,7 @@ import scipy.stats as sps
 from orca_lerobot.eval import runner
 from orca_lerobot.eval.stats import bonferroni, compare_paired, fmt_ci
 from orca_lerobot.protocol import PROTOCOL, TARGET_CELLS, target_protocols
-from orca_lerobot.ship.pt import PRETRAINED
-from orca_lerobot.student.train import is_finished
+from orca_lerobot.student.train import is_finished, last_pretrained
 
 
 def numbered(folder: Path, prefix: str) -> dict[int, Path]:
@@ -42,16 +41,23 @@ def numbered(folder: Path, prefix: str) -> dict[int, Path]:
     for d in folder.glob(f"{prefix}*"):
         m = re.fullmatch(rf"{re.escape(prefix)}(\d+)", d.name)
         if m and is_finished(d):
-            found[int(m.group(1))] = d / PRETRAINED
+            found[int(m.group(1))] = last_pretrained(d)
     return dict(sorted(found.items()))
 
 
 def rounds(distill_dir: Path) -> dict[int, dict[int, Path]]:
     """Round number -> {training seed -> its student's pretrained_model folder}, for the rounds whose
-    acting student (seed 0, ``students/round<k>``) exists; the loop's ``extra_seeds`` are
-    ``students/round<k>_s<j>``."""
+    acting student (``students/round<k>``, at the seed its train_config records) exists; the loop's
+    ``extra_seeds`` are ``students/round<k>_s<j>``."""
     students = distill_dir / "students"
-    return {k: {0: f} | numbered(students, f"round{k}_s") for k, f in numbered(students, "round").items()}
+    return {
+        k: {training_seed(f): f} | numbered(students, f"round{k}_s") for k, f in numbered(students, "round").items()
+    }
+
+
+def training_seed(policy: Path) -> int:
+    """The seed train-pt ran at (its ``train_config.json``)."""
+    return json.loads((policy / "train_config.json").read_text())["seed"]
 
 
 def record_name(variant: str, group: str, seed: int) -> str:
@@ -108,7 +114,7 @@ def main() -> None:
     distill_dir = Path(a.distill_dir)
     students = rounds(distill_dir)
     if not students:
-        raise SystemExit(f"{distill_dir}: no round's student (students/round<k>/{PRETRAINED}): run distill")
+        raise SystemExit(f"{distill_dir}: no round's student (students/round<k>/{last_pretrained('')}): run distill")
     variant = distill_dir.name
     first, last = f"round{min(students)}", f"round{max(students)}"
     groups = {f"round{k}": seeds for k, seeds in students.items()}
@@ -116,7 +122,7 @@ def main() -> None:
     if a.longer:
         groups["longer"] = numbered(Path(a.longer), f"{variant}_s")
         if not groups["longer"]:
-            raise SystemExit(f"--longer {a.longer}: no {variant}_s<j>/{PRETRAINED}")
+            raise SystemExit(f"--longer {a.longer}: no {last_pretrained(f'{variant}_s<j>')}")
         tests.append(("longer", last))
     policies = {"teacher": Path(a.teacher)} | {
         record_name(variant, g, j): f for g, seeds in groups.items() for j, f in seeds.items()

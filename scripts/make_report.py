@@ -140,6 +140,7 @@ def quick_dataset(teacher: Path, root: Path, seed: int) -> str:
 
 
 def quick_pt(name: str, dataset: str, out: Path, seed: int) -> Path:
+    from orca_lerobot.student.train import last_pretrained
     from orca_lerobot.student.train import main as train_pt
 
     train_pt(
@@ -158,7 +159,7 @@ def quick_pt(name: str, dataset: str, out: Path, seed: int) -> Path:
             f"--seed={seed}",
         ]
     )
-    return out / "checkpoints" / "last" / "pretrained_model"
+    return last_pretrained(out)
 
 
 def _fill(folders: dict[str, Path], tmp: Path, seed: int) -> list[str]:

@@ -4,17 +4,20 @@ training seed, never a student whose train-pt left no policy."""
 import importlib.util
 from pathlib import Path
 
+from orca_lerobot.student.train import last_pretrained
+
 ROOT = Path(__file__).resolve().parents[1]
 spec = importlib.util.spec_from_file_location("eval_dagger", ROOT / "scripts" / "eval_dagger.py")
 eval_dagger = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(eval_dagger)
 
 
-def _policy(folder: Path, step: int = 1500) -> Path:
-    """train-pt's checkpoint at ``step`` of a 1,500-step run."""
+def _policy(run: Path, step: int = 1500, seed: int = 0) -> Path:
+    """train-pt's checkpoint at ``step`` of a 1,500-step run at ``seed``."""
+    folder = last_pretrained(run)
     folder.mkdir(parents=True)
     (folder / "config.json").write_text('{"type": "pt"}')
-    (folder / "train_config.json").write_text('{"steps": 1500}')
+    (folder / "train_config.json").write_text(f'{{"steps": 1500, "seed": {seed}}}')
     (folder.parent / "training_state").mkdir()
     (folder.parent / "training_state" / "training_step.json").write_text(f'{{"step": {step}}}')
     return folder
@@ -22,14 +25,14 @@ def _policy(folder: Path, step: int = 1500) -> Path:
 
 def test_rounds_and_seeds_found_only_when_finished(tmp_path):
     d = tmp_path / "pt_joint"
-    r0 = _policy(d / "students" / "round0" / eval_dagger.PRETRAINED)
-    r10 = _policy(d / "students" / "round10" / eval_dagger.PRETRAINED)
-    _policy(d / "students" / "round1" / eval_dagger.PRETRAINED, step=500)  # still training: an early checkpoint
+    r0 = _policy(d / "students" / "round0")
+    r10 = _policy(d / "students" / "round10", seed=7)  # a loop whose acting seed is 7
+    _policy(d / "students" / "round1", step=500)  # still training: an early checkpoint
     (d / "students" / "round_old").mkdir()
-    s2 = _policy(d / "students" / "round10_s2" / eval_dagger.PRETRAINED)
-    _policy(d / "students" / "round1_s1" / eval_dagger.PRETRAINED)  # a seed of a round without its student
-    (d / "students" / "round0_s1" / eval_dagger.PRETRAINED).mkdir(parents=True)  # killed before its first save
-    assert eval_dagger.rounds(d) == {0: {0: r0}, 10: {0: r10, 2: s2}}
+    s2 = _policy(d / "students" / "round10_s2", seed=2)
+    _policy(d / "students" / "round1_s1", seed=1)  # a seed of a round without its student
+    last_pretrained(d / "students" / "round0_s1").mkdir(parents=True)  # killed before its first save
+    assert eval_dagger.rounds(d) == {0: {0: r0}, 10: {7: r10, 2: s2}}
     assert list(eval_dagger.rounds(d)) == [0, 10]  # numeric order, not "round10" < "round2"
     assert eval_dagger.record_name("pt_joint", "round10", 2) == "distill_pt_joint_round10_s2"
     assert eval_dagger.record_name("pt_joint", "round0", 0) == "distill_pt_joint_round0"  # seed 0: its old name

@@ -22,6 +22,7 @@ from tqdm import tqdm
 from orca_lerobot.eval import paper
 from orca_lerobot.protocol import PROTOCOL
 from orca_lerobot.rollout.trials import run_trials, trial_sim_config
+from orca_lerobot.student.train import last_pretrained
 
 
 def _pt_specs() -> dict[str, dict]:
@@ -86,7 +87,7 @@ def resolve_policy(path: str | Path | None) -> Path | None:
     if path is None:
         return None
     path = Path(path)
-    for candidate in (path, path / "pretrained_model", path / "checkpoints" / "last" / "pretrained_model"):
+    for candidate in (path, path / "pretrained_model", last_pretrained(path)):
         if (candidate / "config.json").is_file():
             return candidate
     return None

@@ -13,6 +13,7 @@ from pathlib import Path
 from orca_lerobot.protocol import PROTOCOL
 from orca_lerobot.rollout.load import check_finite_weights
 from orca_lerobot.ship.common import eval_commands, eval_section, evaluate_cubes, summary_line
+from orca_lerobot.student.train import last_pretrained
 
 TITLES = {"teacher": "Teacher (privileged PPO)", "proprio": "Proprio-PPO", "extero": "Extero-PPO"}
 CONFIGS = {
@@ -35,7 +36,7 @@ def ship_ppo(
     if not (src / "config.json").is_file():
         raise FileNotFoundError(
             f"neither {src}/config.json (a train-teacher run: train or resume it so that it exports) nor "
-            f"{run_dir}/checkpoints/last/pretrained_model/config.json (a train-pt output folder) found"
+            f"{last_pretrained(run_dir)}/config.json (a train-pt output folder) found"
         )
     check_finite_weights(src)  # before anything is written at out
     out.mkdir(parents=True, exist_ok=True)

@@ -20,9 +20,9 @@ from pathlib import Path
 from orca_lerobot.protocol import PROTOCOL
 from orca_lerobot.rollout.load import check_finite_weights
 from orca_lerobot.ship.common import CUBES, eval_commands, eval_section, evaluate_cubes, summary_line
+from orca_lerobot.student.train import last_pretrained, last_step
 from orca_lerobot.student.variants import VARIANT_KEYS, variant_name, variant_title
 
-PRETRAINED = Path("checkpoints") / "last" / "pretrained_model"
 # PTConfig fields that say nothing about the training (where it runs, hub metadata, features)
 NOT_FLAGS = {
     "type",
@@ -43,7 +43,7 @@ NOT_FLAGS = {
 
 def is_pt_run(run_dir: str | Path) -> bool:
     """A ``train-pt`` (or ``lerobot-train``) output folder whose last checkpoint is a ``pt`` policy."""
-    cfg = Path(run_dir) / PRETRAINED / "config.json"
+    cfg = last_pretrained(run_dir) / "config.json"
     return cfg.is_file() and json.loads(cfg.read_text()).get("type") == "pt"
 
 
@@ -55,7 +55,7 @@ def ship_pt(
     seed: int = PROTOCOL.seed,
 ) -> Path:
     run_dir, out = Path(run_dir), Path(out)
-    src = run_dir / PRETRAINED
+    src = last_pretrained(run_dir)
     if not is_pt_run(run_dir):
         raise FileNotFoundError(f"{src}/config.json (type pt) not found: not a train-pt output folder")
     check_finite_weights(src)  # weights and normalization stats, before anything is written at out
@@ -72,8 +72,7 @@ def ship_pt(
         rows = read_curve(out / "loss_curve.csv")
         if rows:
             plot_loss_curve(rows, out / "loss_curve.png")
-    step_file = run_dir / "checkpoints" / "last" / "training_state" / "training_step.json"
-    steps = json.loads(step_file.read_text())["step"] if step_file.is_file() else None
+    steps = last_step(run_dir)
     results = evaluate_cubes(out, trials, seconds, seed)
     train_cfg = json.loads((out / "train_config.json").read_text()) if (out / "train_config.json").is_file() else {}
     policy_cfg = json.loads((out / "config.json").read_text())

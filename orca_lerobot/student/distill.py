@@ -94,7 +94,9 @@ def student_dir(cfg: DistillConfig, k: int, seed: int | None = None) -> Path:
 
 
 def student_policy(cfg: DistillConfig, k: int, seed: int | None = None) -> Path:
-    return student_dir(cfg, k, seed) / "checkpoints" / "last" / "pretrained_model"
+    from orca_lerobot.student.train import last_pretrained
+
+    return last_pretrained(student_dir(cfg, k, seed))
 
 
 def collect_command(cfg: DistillConfig, k: int) -> str:
@@ -345,7 +347,7 @@ def train_phase(seed: int | None) -> str:
 
 
 def run_train(cfg: DistillConfig, state: dict, k: int, seed: int | None = None) -> None:
-    from orca_lerobot.student.train import is_finished
+    from orca_lerobot.student.train import is_finished, last_checkpoint
     from orca_lerobot.student.train import main as train_pt
 
     name, run = train_phase(seed), student_dir(cfg, k, seed)
@@ -359,7 +361,7 @@ def run_train(cfg: DistillConfig, state: dict, k: int, seed: int | None = None) 
     finally:
         sys.argv = argv
     if not is_finished(run):
-        raise DistillError(f"round {k}: train-pt left no checkpoint of its last step in {run}/checkpoints/last")
+        raise DistillError(f"round {k}: train-pt left no checkpoint of its last step in {last_checkpoint(run)}")
     set_phase(cfg, state, k, name, status="done", output_dir=str(run), seconds=round(time.perf_counter() - t0, 2))
 
 

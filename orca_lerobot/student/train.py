@@ -30,17 +30,40 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from lerobot.utils.constants import (
+    CHECKPOINTS_DIR,
+    LAST_CHECKPOINT_LINK,
+    PRETRAINED_MODEL_DIR,
+    TRAINING_STATE_DIR,
+    TRAINING_STEP,
+)
 from tqdm import tqdm
+
+
+def last_checkpoint(run_dir: str | Path) -> Path:
+    """``checkpoints/last`` of a train-pt (lerobot-train) output folder, by LeRobot's own names."""
+    return Path(run_dir) / CHECKPOINTS_DIR / LAST_CHECKPOINT_LINK
+
+
+def last_pretrained(run_dir: str | Path) -> Path:
+    """The policy folder of a train-pt run's last checkpoint (what ``--policy.path`` loads)."""
+    return last_checkpoint(run_dir) / PRETRAINED_MODEL_DIR
+
+
+def last_step(run_dir: str | Path) -> int | None:
+    """The step of a train-pt run's last checkpoint; None before its first one."""
+    f = last_checkpoint(run_dir) / TRAINING_STATE_DIR / TRAINING_STEP
+    return json.loads(f.read_text())["step"] if f.is_file() else None
 
 
 def is_finished(run_dir: str | Path) -> bool:
     """Whether the run's last checkpoint is its final step: train-pt saves every ``save_freq`` steps,
     so a run killed mid-training also has a loadable ``checkpoints/last``."""
-    last = Path(run_dir) / "checkpoints" / "last"
-    step, cfg = last / "training_state" / "training_step.json", last / "pretrained_model" / "train_config.json"
-    if not (step.is_file() and cfg.is_file()):
+    cfg = last_pretrained(run_dir) / "train_config.json"
+    step = last_step(run_dir)
+    if step is None or not cfg.is_file():
         return False
-    return json.loads(step.read_text())["step"] == json.loads(cfg.read_text()).get("steps")
+    return step == json.loads(cfg.read_text()).get("steps")
 
 
 def autocast_dtype(policy_cfg) -> torch.dtype | None:
@@ -241,7 +264,7 @@ def train(cfg, torch_threads: int | None = None) -> Path:
         tb.close()
     accelerator.wait_for_everyone()
     logging.info("train-pt done: %s", out)
-    return out / "checkpoints" / "last" / "pretrained_model"
+    return last_pretrained(out)
 
 
 def main(argv: list[str]) -> None:

@@ -25,18 +25,15 @@ TINY = [
 ]
 
 
-def tiny_runner(run_dir: Path):
-    """A TeacherRunner at the TINY sizes, in-process."""
+def tiny_runner(run_dir: Path, *args: str):
+    """A TeacherRunner at the TINY sizes (and ``args``), in-process."""
     import draccus
 
-    from orca_lerobot.rollout.action_space import ActionMap
-    from orca_lerobot.rollout.vecenv import OrcaVecEnv
     from orca_lerobot.teacher.config import TrainConfig
-    from orca_lerobot.teacher.train import TeacherRunner
+    from orca_lerobot.teacher.train import TeacherRunner, make_env
 
-    cfg = draccus.parse(TrainConfig, args=[f"--run_dir={run_dir}", *TINY])
-    amap = ActionMap.from_scale(cfg.action_scale, cfg.sim.task.home_pose())
-    return TeacherRunner(OrcaVecEnv(cfg.sim, actor=cfg.actor, action_map=amap), cfg)
+    cfg = draccus.parse(TrainConfig, args=[f"--run_dir={run_dir}", *TINY, *args])
+    return TeacherRunner(make_env(cfg), cfg)
 
 
 def iterations(log: Path) -> list[int]:
@@ -209,3 +206,28 @@ def test_critic_warmup_holds_the_initial_actor_while_the_critic_learns(tmp_path)
     assert any(not torch.equal(v, start_critic[k]) for k, v in held.alg.critic.state_dict().items())
     assert held.frozen_actor is None  # released once the warm-up's iterations are done
     assert any(not torch.equal(v, start_actor[k]) for k, v in free.alg.actor.state_dict().items())
+
+
+def test_physics_critic_reads_each_envs_draw_and_the_actor_does_not(tmp_path):
+    """--ppo.critic_physics: the critic sees the randomized physics (cube size first), the exported
+    actor is the same network on the same observation as without it."""
+    from orca_lerobot.teacher.critic_obs import PHYSICS_GROUP
+    from orca_lerobot.teacher.train import export
+
+    sized = ["--sim.cube_size_range_mm=[45,65]"]
+    plain, asym = (
+        tiny_runner(tmp_path / "plain", *sized),
+        tiny_runner(tmp_path / "asym", *sized, "--ppo.critic_physics=true"),
+    )
+    obs = asym.env.get_observations()
+    sim = asym.env.sim
+    assert torch.equal(obs[PHYSICS_GROUP][:, 0], torch.as_tensor(sim.randomizer.cube_size_mm, dtype=torch.float32))
+    assert len(set(obs[PHYSICS_GROUP][:, 0].tolist())) > 1  # a draw per env, not one constant
+    extra = obs[PHYSICS_GROUP].shape[-1]
+    assert asym.alg.critic.obs_dim == plain.alg.critic.obs_dim + extra
+    assert asym.alg.actor.obs_dim == plain.alg.actor.obs_dim
+    asym.learn(num_learning_iterations=1)
+    a, p = export(asym, tmp_path / "a"), export(plain, tmp_path / "p")
+    run_only = ("train_config", "env_steps")  # where and how long it trained
+    meta = [{k: v for k, v in json.loads((d / "config.json").read_text()).items() if k not in run_only} for d in (a, p)]
+    assert meta[0] == meta[1]

@@ -37,6 +37,8 @@ class PPOConfig:
     init_std: float = 0.5  # actions live in [-1, 1]; 1.0 starts near bang-bang
     actor_hidden_dims: list[int] = field(default_factory=lambda: [512, 512, 256, 128])  # the paper's
     critic_hidden_dims: list[int] = field(default_factory=lambda: [256, 256, 128])  # free to choose: cheaper
+    # The critic also reads each env's randomized physics (teacher/critic_obs.py); the actor does not.
+    critic_physics: bool = False
     activation: str = "elu"
 
 

@@ -34,6 +34,7 @@ from orca_lerobot.rollout.trials import format_metrics, run_trials, trial_sim_co
 from orca_lerobot.rollout.vecenv import ACTOR_GROUPS, OrcaVecEnv
 from orca_lerobot.teacher.checkpoint import CHECKPOINT, find_checkpoint, load_checkpoint, save_checkpoint
 from orca_lerobot.teacher.config import TrainConfig, reward_of
+from orca_lerobot.teacher.critic_obs import PHYSICS_GROUP, PhysicsCriticVecEnv
 
 CURVE = "learning_curve.csv"
 CURVE_FIELDS = (
@@ -61,6 +62,18 @@ CURVE_FIELDS = (
 EVAL_CELLS = (("", PROTOCOL.speed, None), ("_neg", -PROTOCOL.speed, None), ("_45", None, 45), ("_65", None, 65))
 
 
+def critic_extra(cfg: TrainConfig) -> list[str]:
+    """The groups only the critic reads, beyond the task's ``critic`` group."""
+    return [PHYSICS_GROUP] if cfg.ppo.critic_physics else []
+
+
+def make_env(cfg: TrainConfig) -> OrcaVecEnv:
+    """The training env of ``cfg``: the task in the actor's action space, with the critic's groups."""
+    action_map = ActionMap.from_scale(cfg.action_scale, cfg.sim.task.home_pose())
+    env_class = PhysicsCriticVecEnv if cfg.ppo.critic_physics else OrcaVecEnv
+    return env_class(cfg.sim, actor=cfg.actor, action_map=action_map)
+
+
 class BudgetExceeded(Exception):
     """Raised from the per-iteration hook to end a chunk when its wall-clock budget is spent."""
 
@@ -73,7 +86,7 @@ def runner_cfg(cfg: TrainConfig) -> dict:
         # and at the end of a run that completes (rsl_rl always writes those). The resumable
         # checkpoint is written every checkpoint_minutes by the per-iteration hook.
         "save_interval": max(1, cfg.max_iterations),
-        "obs_groups": {"actor": list(ACTOR_GROUPS[cfg.actor]), "critic": ["critic"]},
+        "obs_groups": {"actor": list(ACTOR_GROUPS[cfg.actor]), "critic": ["critic", *critic_extra(cfg)]},
         "actor": {"class_name": "MLPModel", **actor_model_cfg(p.actor_hidden_dims, p.activation, p.init_std)},
         "critic": {
             "class_name": "MLPModel",
@@ -343,9 +356,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     _stop_on_sigterm()
     torch.set_num_threads(cfg.torch_threads)
     torch.manual_seed(cfg.sim.seed)
-    action_map = ActionMap.from_scale(cfg.action_scale, cfg.sim.task.home_pose())
-    env = OrcaVecEnv(cfg.sim, actor=cfg.actor, action_map=action_map)
-    runner = TeacherRunner(env, cfg)
+    runner = TeacherRunner(make_env(cfg), cfg)
     run_dir = runner.run_dir
     resumed = runner.resume() if resume else None
     if resumed is not None:
@@ -356,7 +367,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         init_actor(runner, cfg.init_from)
     if cfg.init_from and runner.current_learning_iteration < cfg.critic_warmup_iterations:
         runner.freeze_actor(cfg.critic_warmup_iterations)  # also when a chunk ended inside the warm-up
-    env_only = measure_env_only(env)
+    env_only = measure_env_only(runner.env)
     (run_dir / "throughput.json").write_text(json.dumps({"env_only_steps_per_s": round(env_only)}) + "\n")
     print(f"env-only throughput: {env_only:.0f} env steps/s (random actions, no learning)", flush=True)
     remaining = cfg.max_iterations - runner.current_learning_iteration

@@ -17,6 +17,9 @@
 # config from scratch had reached 5.0 RPM at 12.8 min.
 # Two more seeds from scratch (8000, 9000; 27 min each): the same plateau, 5.8 RPM at the end of
 # both, after 8.2 RPM with drops at 2 min (seed 8000) while the holding terms were still ramping in.
+# Not the holding terms, though: seed 8000 again with one of them cut (26 min each, side by side),
+# r_smooth at -0.1 (a tenth) or r_pos at 2.5 (a quarter): 8.4 RPM with drops at 2 min once more,
+# then 5.4-7.5 and 5.3-7.7 through the run, 6.3 and 6.0 at 26 min (the run above: 4.8-6.9, 5.8).
 actor: teacher
 run_dir: runs/teacher_neg
 sim:

@@ -18,8 +18,8 @@
 # Two more seeds from scratch (8000, 9000; 27 min each): the same plateau, 5.8 RPM at the end of
 # both, after 8.2 RPM with drops at 2 min (seed 8000) while the holding terms were still ramping in.
 # Not the holding terms, though: seed 8000 again with one of them cut (26 min each, side by side),
-# r_smooth at -0.1 (a tenth) or r_pos at 2.5 (a quarter): 8.4 RPM with drops at 2 min once more,
-# then 5.4-7.5 and 5.3-7.7 through the run, 6.3 and 6.0 at 26 min (the run above: 4.8-6.9, 5.8).
+# r_smooth at -0.1 (a tenth) or r_pos at 2.5 (a quarter): 5.4-7.5 and 5.3-8.4 RPM on the curve over
+# 2-26 min, 6.3 and 6.0 at 26 min (the run above: 4.8-8.2, 5.8 at 26.5 min).
 actor: teacher
 run_dir: runs/teacher_neg
 sim:

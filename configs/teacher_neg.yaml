@@ -19,7 +19,9 @@
 # both, after 8.2 RPM with drops at 2 min (seed 8000) while the holding terms were still ramping in.
 # Not the holding terms, though: seed 8000 again with one of them cut (26 min each, side by side),
 # r_smooth at -0.1 (a tenth) or r_pos at 2.5 (a quarter): 5.4-7.5 and 5.3-8.4 RPM on the curve over
-# 2-26 min, 6.3 and 6.0 at 26 min (the run above: 4.8-8.2, 5.8 at 26.5 min).
+# 2-26 min, 6.3 and 6.0 at 26 min (the run above: 4.8-8.2, 5.8 at 26.5 min). Nor the critic's
+# blindness to the randomized physics: --ppo.critic_physics=true at seeds 8000 and 9000, 4.6-7.2 RPM
+# over 2-25 min, 5.4 and 5.2 at 25 min (without it: 5.3 and 6.1).
 actor: teacher
 run_dir: runs/teacher_neg
 sim:

@@ -38,6 +38,8 @@ class PPOConfig:
     actor_hidden_dims: list[int] = field(default_factory=lambda: [512, 512, 256, 128])  # the paper's
     critic_hidden_dims: list[int] = field(default_factory=lambda: [256, 256, 128])  # free to choose: cheaper
     # The critic also reads each env's randomized physics (teacher/critic_obs.py); the actor does not.
+    # Measured on -z from scratch (configs/teacher_neg.yaml, seeds 8000 and 9000, 25 min each): 5.4
+    # and 5.2 RPM on the curve, against 5.3 and 6.1 with the task's critic alone, so it stays off.
     critic_physics: bool = False
     activation: str = "elu"
 

@@ -47,17 +47,19 @@ students: setup
 	$(PY) scripts/train_students.py --dataset-root outputs/datasets/orca_teacher_55mm --repo-id local/orca_teacher_55mm
 
 # The whole distillation (issue 14): the DAgger rounds of configs/distill/pt_joint.yaml (each
-# round's student at seeds 0-2), every PT variant over training seeds 0-2 on the final aggregate
-# (pt_joint's repeat round 2's, a few minutes each: the train step stays one loop over the
-# variants), and the DAgger effect on the target cells (reports/dagger.md); each step resumes or
-# reuses what it finished. The students go under
+# round's student at seeds 0-2), every other PT variant over training seeds 0-2 on the final
+# aggregate (PT-Joint's three are round 2's, same file, budget and data: shipped with its card, not
+# trained again), and the DAgger effect on the target cells (reports/dagger.md); each step resumes
+# or reuses what it finished (a killed student is trained again). The students go under
 # $(DISTILL)/ (out of git) until the teacher meets its targets and they replace policies/.
 DISTILL := outputs/distill/pt_joint
 distill: setup
 	@start=$$(date +%s); \
 	$(PY) -m orca_lerobot.cli distill --config configs/distill/pt_joint.yaml && \
+	{ test -f $(DISTILL)/policies/pt_joint/model.safetensors || \
+		$(PY) -m orca_lerobot.cli ship-policy --run $(DISTILL)/students/round2 --out $(DISTILL)/policies/pt_joint; } && \
 	$(PY) scripts/train_students.py --dataset-root $(DISTILL)/datasets/aggregate2 --repo-id local/distill_pt_joint_aggregate2 \
-		--seeds 0 1 2 --train-root $(DISTILL)/train --policies $(DISTILL)/policies --students $(DISTILL)/ablations && \
+		--exclude pt_joint --seeds 0 1 2 --train-root $(DISTILL)/train --policies $(DISTILL)/policies --students $(DISTILL)/ablations && \
 	$(PY) scripts/eval_dagger.py --distill-dir $(DISTILL) && \
 	echo "make distill: wall time $$(( $$(date +%s) - start )) s"
 

@@ -13,14 +13,16 @@ weights are not here. Other seeds stay in ``outputs/train/`` (the report's inter
 
 A shipped name (``policies/<name>/model.safetensors``) trained on the same dataset is not retrained
 unless ``--overwrite``; one trained on another dataset is refused (``--overwrite`` replaces it); a
-finished run that this script made with the same train-pt arguments (the first line of its log) is
-reused; any other non-empty run folder is refused before any work.  ``--overwrite`` removes only
+run that this script started with the same train-pt arguments (the first line of its log) is reused
+if it finished and started again if it was killed, so a killed ``make distill`` resumes; any other
+non-empty run folder is refused before any work.  ``--overwrite`` removes only
 folders this script or train-pt wrote.  Any other ``--key=value`` is passed to train-pt as is
 (e.g. ``--policy.use_amp=false``); ``--dry-run`` prints the plan and the commands and trains nothing.
 
     python scripts/train_students.py                                   # every variant, seed 0 (make students)
     python scripts/train_students.py --names pt_joint pt_motor --seeds 0 1 2 --steps 3000
     python scripts/train_students.py --seeds 0 1 2 --dry-run
+    python scripts/train_students.py --exclude pt_joint --seeds 0 1 2  # pt_joint trained elsewhere
 """
 
 from __future__ import annotations
@@ -66,6 +68,7 @@ def _rel(path: Path) -> str:
 def parse(argv: list[str] | None) -> tuple[argparse.Namespace, list[str]]:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--names", nargs="+", choices=PT_NAMES, default=PT_NAMES, metavar="NAME", help=", ".join(PT_NAMES))
+    p.add_argument("--exclude", nargs="+", choices=PT_NAMES, default=[], metavar="NAME", help="names left out")
     p.add_argument("--seeds", nargs="+", type=int, default=[0], metavar="SEED", help="training seeds (default: 0)")
     p.add_argument("--budget", default=_rel(CPU_BUDGET), help="train-pt budget values, given as flags")
     p.add_argument("--dataset-root", help="default: each variant file's dataset.root")
@@ -150,10 +153,10 @@ def log_path(run: Path) -> Path:
     return run.parent / f"{run.name}.log"
 
 
-def finished_as_asked(run: Path, name: str, seed: int, args: argparse.Namespace, extra: list[str]) -> bool:
-    """Whether ``run`` is a finished run that this script made with these train-pt arguments (its log's first line)."""
+def made_as_asked(run: Path, name: str, seed: int, args: argparse.Namespace, extra: list[str]) -> bool:
+    """Whether ``run`` is a run that this script started with these train-pt arguments (its log's first line)."""
     log = log_path(run)
-    if not (is_finished(run) and log.is_file()):
+    if not log.is_file():
         return False
     with log.open() as f:
         first = f.readline().rstrip("\n")
@@ -186,7 +189,7 @@ def destination(name: str, args: argparse.Namespace) -> Path:
 def plan(args: argparse.Namespace, extra: list[str]) -> dict[tuple[str, int], str]:
     """{(name, seed): skip | reuse | train}; refuses (before any work) a folder it would have to overwrite."""
     todo, blocked = {}, []
-    for name in args.names:
+    for name in [n for n in args.names if n not in args.exclude]:
         for seed in args.seeds:
             run, shipped = Path(args.train_root) / run_name(name, seed), destination(name, args)
             busy = run.exists() and any(run.iterdir())
@@ -197,10 +200,10 @@ def plan(args: argparse.Namespace, extra: list[str]) -> dict[tuple[str, int], st
                 else:  # e.g. the behaviour-cloning students, with the DAgger dataset asked for
                     blocked.append(f"{shipped} (trained on {trained_on}, not {dataset(name, args)[1]})")
             elif busy and not args.overwrite:
-                if finished_as_asked(run, name, seed, args, extra):
-                    todo[(name, seed)] = "reuse"
+                if made_as_asked(run, name, seed, args, extra):  # finished: reused; killed: started again
+                    todo[(name, seed)] = "reuse" if is_finished(run) else "train"
                 else:
-                    blocked.append(f"{run} (an unfinished run or other settings)")
+                    blocked.append(f"{run} (another run's folder, or other settings)")
             elif busy and not is_train_pt_run(run):
                 blocked.append(f"{run} (not a train-pt output: --overwrite does not remove it)")
             else:

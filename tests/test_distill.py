@@ -176,10 +176,12 @@ def test_two_rounds_then_kills_in_round_1_resume_at_round_1(pair_teacher, tmp_pa
     # finished: a third run does nothing; another configuration is refused before any work
     D.distill(cfg)
     assert "every round" in capsys.readouterr().out and digest(D.student_dir(cfg, 1))
+    D.distill(dataclasses.replace(cfg, nthread=2))  # another thread count: the same data, nothing to redo
+    assert "every round" in capsys.readouterr().out
     with pytest.raises(D.DistillError, match="written by another configuration .config.episodes"):
         D.distill(dataclasses.replace(cfg, episodes=3))
     state = json.loads((Path(cfg.out_dir) / D.STATE).read_text())
-    assert len(state["runs"]) == 4 and [r["first_round"] for r in state["runs"]] == [0, 1, 1, None]
+    assert len(state["runs"]) == 5 and [r["first_round"] for r in state["runs"]] == [0, 1, 1, None, None]
 
     # more training seeds added to the finished loop: every round's student again at seed 1, on the
     # same data, nothing else redone; they never act (the next round's actor stays seed 0's)

@@ -104,11 +104,15 @@ def collect_command(cfg: DistillConfig, k: int) -> str:
     return f"orca-lerobot distill --out_dir={cfg.out_dir}  # round {k}: {cfg.recipes[k]}"
 
 
+# Settings a resumed loop may change (a state written while one was still fingerprinted resumes too).
+UNFINGERPRINTED = ("progress", "extra_seeds", "nthread")
+
+
 def fingerprint(cfg: DistillConfig) -> dict[str, str]:
     """What a resumed loop must share with the one that wrote the state: every setting that changes the data
-    or the students (progress aside; extra seeds may be added to a finished loop) and the text of every
-    recipe and config file it reads."""
-    settings = {k: v for k, v in dataclasses.asdict(cfg).items() if k not in ("progress", "extra_seeds")}
+    or the students (progress aside; extra seeds may be added to a finished loop; the physics thread count
+    changes no env's numbers, tests/test_batch.py) and the text of every recipe and config file it reads."""
+    settings = {k: v for k, v in dataclasses.asdict(cfg).items() if k not in UNFINGERPRINTED}
     out = {f"config.{k}": json.dumps(v, sort_keys=True) for k, v in settings.items()}
     for path in [*cfg.recipes, cfg.student, *([cfg.budget] if cfg.budget else [])]:
         out[f"file {path}"] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
@@ -130,7 +134,8 @@ def load_state(cfg: DistillConfig) -> dict[str, Any]:
     if state.get("version") != STATE_VERSION:
         raise DistillError(f"{path}: version {state.get('version')!r}, this loop writes {STATE_VERSION}")
     now = fingerprint(cfg)
-    differ = sorted(k for k in set(now) | set(state["fingerprint"]) if now.get(k) != state["fingerprint"].get(k))
+    stored = {k: v for k, v in state["fingerprint"].items() if k.removeprefix("config.") not in UNFINGERPRINTED}
+    differ = sorted(k for k in set(now) | set(stored) if now.get(k) != stored.get(k))
     if differ:
         raise DistillError(
             f"{path} was written by another configuration ({', '.join(differ[:4])} differ): resuming would mix "

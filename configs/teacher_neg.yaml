@@ -21,7 +21,9 @@
 # r_smooth at -0.1 (a tenth) or r_pos at 2.5 (a quarter): 5.4-7.5 and 5.3-8.4 RPM on the curve over
 # 2-26 min, 6.3 and 6.0 at 26 min (the run above: 4.8-8.2, 5.8 at 26.5 min). Nor the critic's
 # blindness to the randomized physics: --ppo.critic_physics=true at seeds 8000 and 9000, 4.6-7.2 RPM
-# over 2-25 min, 5.4 and 5.2 at 25 min (without it: 5.3 and 6.1).
+# over 2-25 min, 5.4 and 5.2 at 25 min (without it: 5.3 and 6.1). Nor the exploration noise, which
+# stays at the initial std 0.5 in every -z run: --ppo.init_std=0.25 at both seeds, 5.3-6.7 RPM over
+# 7-21 min, 5.9 and 5.5 at 20.7 min (without: 5.5 and 6.3 at 21.2 min).
 actor: teacher
 run_dir: runs/teacher_neg
 sim:

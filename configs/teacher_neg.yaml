@@ -25,7 +25,8 @@
 # stays at the initial std 0.5 in every -z run: --ppo.init_std=0.25 at both seeds, 5.3-6.7 RPM over
 # 7-21 min, 5.9 and 5.5 at 20.7 min (without: 5.5 and 6.3 at 21.2 min). Nor the batch: 512 envs
 # (the curriculum over 500 iterations, the same wall time), seed 8000: 4.3-6.5 RPM over 3-23 min,
-# 4.3 at 23.1 min (without: 4.8 at 23.0); only its 45 mm column was higher over 7-23 min (4.6-6.3, without 1.8-3.3).
+# 4.3 at 23.1 min (without: 4.8 at 23.0); only its 45 mm column was higher over 7-23 min
+# (4.6-6.3 RPM, without 1.8-3.3).
 actor: teacher
 run_dir: runs/teacher_neg
 sim:

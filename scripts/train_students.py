@@ -91,6 +91,7 @@ def parse(argv: list[str] | None) -> tuple[argparse.Namespace, list[str]]:
     bad = [a for a in extra if not a.startswith("--")]
     if bad:
         p.error(f"unrecognized arguments: {' '.join(bad)}")
+    args.names = [n for n in args.names if n not in args.exclude]
     if len(set(args.seeds)) != len(args.seeds):
         p.error(f"--seeds: a seed is given twice: {args.seeds}")
     try:
@@ -189,7 +190,7 @@ def destination(name: str, args: argparse.Namespace) -> Path:
 def plan(args: argparse.Namespace, extra: list[str]) -> dict[tuple[str, int], str]:
     """{(name, seed): skip | reuse | train}; refuses (before any work) a folder it would have to overwrite."""
     todo, blocked = {}, []
-    for name in [n for n in args.names if n not in args.exclude]:
+    for name in args.names:
         for seed in args.seeds:
             run, shipped = Path(args.train_root) / run_name(name, seed), destination(name, args)
             busy = run.exists() and any(run.iterdir())

@@ -26,7 +26,12 @@
 # 7-21 min, 5.9 and 5.5 at 20.7 min (without: 5.5 and 6.3 at 21.2 min). Nor the batch: 512 envs
 # (the curriculum over 500 iterations, the same wall time), seed 8000: 4.3-6.5 RPM over 3-23 min,
 # 4.3 at 23.1 min (without: 4.8 at 23.0); only its 45 mm column was higher over 7-23 min
-# (4.6-6.3 RPM, without 1.8-3.3).
+# (4.6-6.3 RPM, without 1.8-3.3). Nor the contacts sim/model.py lacks (each finger's first link, mp,
+# against its neighbour's links: 15 body pairs apart at the zero pose, added by a throwaway patch of
+# hand_contact_pairs): seed 8000 6.5-7.7 RPM over 11-27 min (without: 4.8-6.9), then 3.9-6.0 over
+# 29-47 min; seed 9000 5.9-7.2 over 2-19 min (without: 5.7-7.0). But that gait kept the fingers apart:
+# 0.25% of its frames over 2 mm (deepest 4.6 mm; scripts/measure_interpenetration.py, -1.5 rad/s),
+# where seed 8000's run without them has 5.3% (7.0 mm) and the shipped -z 6.4%.
 actor: teacher
 run_dir: runs/teacher_neg
 sim:

@@ -7,7 +7,28 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 # orca_lerobot (which sets this default): headless EGL for every test that renders.
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+import json  # noqa: E402
+from pathlib import Path  # noqa: E402
+
 import pytest  # noqa: E402
+
+
+@pytest.fixture
+def pt_checkpoint():
+    """Writes train-pt's last checkpoint (as lerobot-train lays it out) at ``step`` of a 1,500-step
+    run at ``seed`` into a run folder; returns its pretrained_model folder. What is_finished reads."""
+    from orca_lerobot.student.train import last_pretrained
+
+    def write(run: Path, step: int = 1500, seed: int = 0) -> Path:
+        folder = last_pretrained(run)
+        folder.mkdir(parents=True)
+        (folder / "config.json").write_text(json.dumps({"type": "pt"}))
+        (folder / "train_config.json").write_text(json.dumps({"steps": 1500, "seed": seed}))
+        (folder.parent / "training_state").mkdir()
+        (folder.parent / "training_state" / "training_step.json").write_text(json.dumps({"step": step}))
+        return folder
+
+    return write
 
 
 @pytest.fixture(scope="session")

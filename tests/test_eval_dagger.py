@@ -12,25 +12,14 @@ eval_dagger = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(eval_dagger)
 
 
-def _policy(run: Path, step: int = 1500, seed: int = 0) -> Path:
-    """train-pt's checkpoint at ``step`` of a 1,500-step run at ``seed``."""
-    folder = last_pretrained(run)
-    folder.mkdir(parents=True)
-    (folder / "config.json").write_text('{"type": "pt"}')
-    (folder / "train_config.json").write_text(f'{{"steps": 1500, "seed": {seed}}}')
-    (folder.parent / "training_state").mkdir()
-    (folder.parent / "training_state" / "training_step.json").write_text(f'{{"step": {step}}}')
-    return folder
-
-
-def test_rounds_and_seeds_found_only_when_finished(tmp_path):
+def test_rounds_and_seeds_found_only_when_finished(tmp_path, pt_checkpoint):
     d = tmp_path / "pt_joint"
-    r0 = _policy(d / "students" / "round0")
-    r10 = _policy(d / "students" / "round10", seed=7)  # a loop whose acting seed is 7
-    _policy(d / "students" / "round1", step=500)  # still training: an early checkpoint
+    r0 = pt_checkpoint(d / "students" / "round0")
+    r10 = pt_checkpoint(d / "students" / "round10", seed=7)  # a loop whose acting seed is 7
+    pt_checkpoint(d / "students" / "round1", step=500)  # still training: an early checkpoint
     (d / "students" / "round_old").mkdir()
-    s2 = _policy(d / "students" / "round10_s2", seed=2)
-    _policy(d / "students" / "round1_s1", seed=1)  # a seed of a round without its student
+    s2 = pt_checkpoint(d / "students" / "round10_s2", seed=2)
+    pt_checkpoint(d / "students" / "round1_s1", seed=1)  # a seed of a round without its student
     last_pretrained(d / "students" / "round0_s1").mkdir(parents=True)  # killed before its first save
     assert eval_dagger.rounds(d) == {0: {0: r0}, 10: {7: r10, 2: s2}}
     assert list(eval_dagger.rounds(d)) == [0, 10]  # numeric order, not "round10" < "round2"

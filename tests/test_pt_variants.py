@@ -2,7 +2,6 @@
 report's names come from them, and scripts/train_students.py builds its commands from them."""
 
 import importlib.util
-import json
 import shlex
 from pathlib import Path
 
@@ -113,21 +112,15 @@ def test_train_students_refuses_a_folder_it_did_not_write(tmp_path):
     assert (run / "notes.txt").read_text() == "mine"
 
 
-def test_a_killed_run_of_this_script_starts_again_and_a_finished_one_is_reused(tmp_path):
+def test_a_killed_run_of_this_script_starts_again_and_a_finished_one_is_reused(tmp_path, pt_checkpoint):
     """What makes a killed ``make distill`` resumable: its own unfinished run is trained again, its
     finished one reused, a run of other settings refused; --exclude leaves a name out."""
-    from orca_lerobot.student.train import last_pretrained
-
     mod = _script()
     base = ["--names", "pt_motor_mlp", "pt_motor_lstm", "--seeds", "1", "--train-root", str(tmp_path / "train")]
     args, extra = mod.parse(base)
     for name, step in (("pt_motor_mlp", 500), ("pt_motor_lstm", 1500)):  # killed at step 500; finished
         run = tmp_path / "train" / f"{name}_s1"
-        policy = last_pretrained(run)
-        policy.mkdir(parents=True)
-        (policy / "train_config.json").write_text(json.dumps({"steps": 1500}))
-        (policy.parent / "training_state").mkdir()
-        (policy.parent / "training_state" / "training_step.json").write_text(json.dumps({"step": step}))
+        pt_checkpoint(run, step=step, seed=1)
         mod.log_path(run).write_text(shlex.join(mod.train_command(name, 1, args, extra)) + "\n")
     assert mod.plan(args, extra) == {("pt_motor_mlp", 1): "train", ("pt_motor_lstm", 1): "reuse"}
     args, extra = mod.parse([*base, "--exclude", "pt_motor_lstm"])

@@ -4,6 +4,10 @@
 # This is the +z specialist of the general task; configs/teacher_neg.yaml is its -z twin. With a
 # random sign, PPO on this budget learned one direction only (-z at 7 RPM, +z 0.1 RPM after 37 min:
 # runs/teacher_random_sign), so the shipped teacher is the pair, picked by the command's sign.
+# It turns 1.15 rad/s for a 0.5 rad/s command. Fine-tuned from it with the speed term doubled at half
+# its width (reward.scales: {mag: 60}, sigma_mag: 0.25, curriculum.iterations: 0, seed 7000), the
+# learning curve's eval_omega_z_slow stayed at 0.99-1.12 rad/s over 14 min while the mean r_mag and
+# r_dir per step fell (15.7 -> 11.9, 44 -> 34), so it was stopped.
 actor: teacher
 run_dir: runs/teacher_pos  # fine-tuned from the first +z teacher (a copy of runs/teacher)
 sim:

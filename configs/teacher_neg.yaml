@@ -32,6 +32,14 @@
 # 29-47 min; seed 9000 5.9-7.2 over 2-19 min (without: 5.7-7.0). But that gait kept the fingers apart:
 # 0.25% of its frames over 2 mm (deepest 4.6 mm; scripts/measure_interpenetration.py, -1.5 rad/s),
 # where seed 8000's run without them has 5.3% (7.0 mm) and the shipped -z 6.4%.
+# Why every run lands there: the thumb alone turns the cube about -z (scripts/measure_drive_torque.py,
+# 4 trials x 15 s): the shipped -z, seed 8000 with the mp contacts and seed 8000 with 512 envs all
+# drive it with the thumb's ip link (+18 to +49 mN m along the command, over 95% of the
+# driving torque), the fingers touch the cube in under 3% of the frames, and the cube's friction on
+# the palm's heel (the tower box) takes the torque back. The +z gait turns it with the pinky's, ring's
+# and middle finger's pp links (+42, +8, +8 mN m) against the thumb and the palm. Holding the thumb
+# at its home pose so that PPO has to find a finger gait (--lock_joints, seed 8000) did not: -z stayed
+# at 0.06-0.14 RPM over 16 min, where the same seed without the lock had 8.2 RPM at 2 min.
 actor: teacher
 run_dir: runs/teacher_neg
 sim:

@@ -292,7 +292,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--seed", type=int, default=S, help=f"default {P.seed}")
     p.set_defaults(func=cmd_ship_policy)
 
-    p = sub.add_parser("evaluate", help="one cell of the protocol: RPM, RA, DFSR, DC, omega_z with 95% intervals")
+    p = sub.add_parser("evaluate", help="one cell of the protocol: RPM, RA, DFSR, DC, omega_z with 95%% intervals")
     p.add_argument("--config", help="draccus YAML of orca_lerobot.eval.evaluate.EvaluateConfig; flags override it")
     p.add_argument("--policy", default=S, help="a policy folder (PPO, PPO pair or LeRobot pretrained_model)")
     p.add_argument("--cube", type=float, default=S, help=f"cube edge in mm, 40-70 (default {P.cube_size_mm:g})")

@@ -156,3 +156,29 @@ def test_interpenetration_check_sees_fingers_inside_each_other():
     d.qpos[m.jnt_qposadr[m.joint("thumb_abd").id]] = np.deg2rad(14)  # the first teacher's home
     depth, k = deepest_overlap(m, d, pairs)
     assert depth > 0.005 and "thumb" in m.geom(pairs[k][0]).name
+
+
+def test_drive_torque_script_sees_the_palm_carry_the_cube_and_resist_its_spin():
+    import importlib.util
+    from pathlib import Path
+
+    from orca_lerobot.sim.model import palm_top
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "measure_drive_torque.py"
+    spec = importlib.util.spec_from_file_location("measure_drive_torque", path)
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    m = build_model(ModelConfig())
+    d, owner = mujoco.MjData(m), script.owners(m)
+    qpos, qvel = m.jnt_qposadr[m.joint("cube").id], m.jnt_dofadr[m.joint("cube").id]
+    d.qpos[qpos : qpos + 3] = [-0.01, 0.0, palm_top(m) + 0.0285]
+    for _ in range(500):  # settles on the palm
+        mujoco.mj_step(m, d)
+    mujoco.mj_forward(m, d)
+    force, torque = script.cube_wrench_by_owner(m, d, owner)["palm"]
+    weight = m.body_mass[m.body("cube").id] * -m.opt.gravity[2]
+    np.testing.assert_allclose(force, [0.0, 0.0, weight], atol=0.02 * weight)
+    d.qvel[qvel + 5] = 3.0  # spun about +z: the palm's friction turns it back
+    mujoco.mj_step(m, d)
+    mujoco.mj_forward(m, d)
+    assert script.cube_wrench_by_owner(m, d, owner)["palm"][1][2] < -1e-3

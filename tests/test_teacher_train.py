@@ -1,5 +1,6 @@
 """PPO training in resumable chunks; the evaluation command on a PPO folder."""
 
+import csv
 import json
 import os
 import re
@@ -9,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import torch
 
 from orca_lerobot.teacher.checkpoint import CHECKPOINT, load_checkpoint
@@ -72,6 +74,11 @@ def test_sigkill_then_resume_loses_at_most_one_checkpoint_interval(tmp_path):
     assert load_checkpoint(run / CHECKPOINT)["iter"] == saved + 2
     cfg = json.loads((run / "policy" / "config.json").read_text())
     assert cfg["type"] == "orca_rsl_rl_mlp" and cfg["iteration"] == saved + 2  # the last completed iteration
+    # the curve's first row is an evaluation of every cell, command tracking included
+    with (run / "learning_curve.csv").open(newline="") as f:
+        first = next(csv.DictReader(f))
+    assert first["iteration"] == "0" and np.isfinite(float(first["eval_omega_z_slow"]))
+    assert np.isfinite(float(first["eval_rpm_neg"])) and np.isfinite(float(first["eval_rpm_65"]))
     # shipping: weights, config, curve and a card with the measured numbers and their commands
     from orca_lerobot.ship.run import ship
 
@@ -231,3 +238,73 @@ def test_physics_critic_reads_each_envs_draw_and_the_actor_does_not(tmp_path):
     run_only = ("train_config", "env_steps")  # where and how long it trained
     meta = [{k: v for k, v in json.loads((d / "config.json").read_text()).items() if k not in run_only} for d in (a, p)]
     assert meta[0] == meta[1]
+
+
+def test_joint_lock_holds_the_thumb_at_home_until_its_release(tmp_path):
+    from orca_lerobot import hand
+    from orca_lerobot.rollout.rsl_rl_policy import RslRlPolicy
+    from orca_lerobot.teacher.joint_lock import LockedActionMap
+
+    thumb = ["thumb_abd", "thumb_mcp", "thumb_pip", "thumb_dip"]
+    runner = tiny_runner(
+        tmp_path / "run", f"--lock_joints=[{','.join(thumb)}]", "--lock_iterations=1", "--eval_seconds=0.5"
+    )
+    lock, home = runner.env.action_map, runner.train_cfg.sim.task.home_pose()
+    idx = [hand.joint_index(n) for n in thumb]
+    other = [i for i in range(hand.NUM_JOINTS) if i not in idx]
+    full = np.ones((runner.env.num_envs, hand.NUM_JOINTS))
+    assert isinstance(lock, LockedActionMap) and lock.active
+    q = lock.to_joint(full)
+    np.testing.assert_allclose(q[:, idx], np.broadcast_to(home[idx], (len(q), len(idx))))
+    np.testing.assert_allclose(q[:, other], np.broadcast_to(hand.ROM_HIGH[other], (len(q), len(other))))
+    runner.learn(num_learning_iterations=1)  # iteration 0: evaluated under the lock, then released
+    assert not lock.active
+    np.testing.assert_allclose(lock.to_joint(full), np.broadcast_to(hand.ROM_HIGH, full.shape))
+    # the exported actor carries no lock: its map is the plain one of the run's action space
+    assert RslRlPolicy(runner.alg.get_policy(), "teacher", lock.to_meta()).action_map == lock.inner
+
+
+def test_an_unknown_joint_to_lock_is_named():
+    import draccus
+    import pytest
+
+    from orca_lerobot.teacher.config import TrainConfig
+
+    with pytest.raises(KeyError, match="thumb_abduction"):
+        draccus.parse(TrainConfig, args=["--lock_joints=[thumb_abduction]"])
+
+
+def test_a_run_from_a_shipped_actor_goes_on_with_its_clock_and_curve(tmp_path):
+    """--init_from continues the folder's iteration count, wall time, env steps and learning curve
+    (the card and the time to skill read off the whole training); the critic warm-up counts from
+    there, so the continuation's first iteration keeps the shipped actor."""
+    import shutil
+
+    from safetensors.torch import load_file
+
+    from orca_lerobot.teacher.train import CURVE, export
+
+    donor = tiny_runner(tmp_path / "donor")
+    donor.learn(num_learning_iterations=2)
+    shipped = export(donor, tmp_path / "shipped")
+    shutil.copyfile(donor.run_dir / CURVE, shipped / CURVE)
+    before = json.loads((shipped / "config.json").read_text())
+    run = tmp_path / "run"
+    r = subprocess.run(
+        [CLI, "train-teacher", f"--run_dir={run}", f"--init_from={shipped}", "--max_iterations=3"]
+        + ["--critic_warmup_iterations=1", *TINY],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "OMP_NUM_THREADS": "1"},
+        timeout=240,
+    )
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    assert re.findall(r"\] it (\d+) \|", r.stdout) == ["2"]
+    after = json.loads((run / "policy" / "config.json").read_text())
+    assert after["iteration"] == 2 and after["wall_minutes"] > before["wall_minutes"]
+    assert after["env_steps"] == before["env_steps"] + 8 * 8  # one iteration of 8 envs x 8 steps
+    with (run / CURVE).open(newline="") as f:
+        assert [row["iteration"] for row in csv.DictReader(f)][0] == "0"  # the donor's evaluation first
+    # iteration 2 is the warm-up's (counted from the shipped iterations, not from 0): the actor held
+    got, start = load_file(run / "policy" / "model.safetensors"), load_file(shipped / "model.safetensors")
+    assert all(torch.equal(got[k], v) for k, v in start.items())

@@ -434,8 +434,9 @@ def distill(cfg: DistillConfig) -> dict[str, Any]:
         f"{_duration(total)} of collect/aggregate/train over every run ({Path(cfg.out_dir) / STATE})"
     )
     print(
-        f"final dataset: {root} ({repo_id}); student: {student_policy(cfg, last)}; every variant on it: "
-        f"python scripts/train_students.py --dataset-root {root} --repo-id {repo_id} --seeds 0 1 2"
+        f"final dataset: {root} ({repo_id}); student: {student_policy(cfg, last)}; every other variant on it "
+        f"(this round's seeds are {Path(cfg.student).stem}'s): python scripts/train_students.py --dataset-root "
+        f"{root} --repo-id {repo_id} --exclude {Path(cfg.student).stem} --seeds 0 1 2 (make distill runs both)"
     )
     return {
         "dataset": str(root),

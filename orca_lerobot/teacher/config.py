@@ -10,6 +10,7 @@ import copy
 import dataclasses
 from dataclasses import dataclass, field
 
+from orca_lerobot import hand
 from orca_lerobot.sim.batch import SimConfig
 from orca_lerobot.sim.task import REWARD_TERMS, CurriculumConfig, RewardConfig
 
@@ -54,7 +55,8 @@ class TrainConfig:
     wall_minutes: float | None = None  # stop this chunk after so many minutes (then --resume)
     # Start the actor from a shipped policy folder's weights (its observation normalizer included;
     # the critic and the optimizer start fresh): how a run continues on a machine without the run's
-    # local checkpoint, e.g. --init_from policies/teacher/neg. Ignored by --resume.
+    # local checkpoint, e.g. --init_from policies/teacher/neg. The run goes on with the folder's
+    # iteration count, wall time, env steps and learning curve (train.continue_run). Ignored by --resume.
     init_from: str | None = None
     # With init_from, the first this many iterations train the critic only (the actor is put back
     # after each update): the fresh critic's advantages otherwise rewrite a trained actor. Measured
@@ -74,10 +76,18 @@ class TrainConfig:
     # Playground's LEAP-hand rotate-z (0.6). Measured here, the paper's mapping learned a 7 RPM
     # gait (about -z) in 34 min; the residual turned the cube < 0.3 RPM in 8-min runs.
     action_scale: float | None = None
+    # Joints held at the task's home pose (teacher/joint_lock.py) until iteration lock_iterations
+    # (None: the whole run), e.g. --lock_joints='[thumb_abd,thumb_mcp,thumb_pip,thumb_dip]'.
+    # Measured on -z from scratch (seed 8000), the thumb held: 0.06-0.14 RPM over 16 min, against
+    # 8.2 at 2 min without the lock (configs/teacher_neg.yaml), so no shipped config uses it.
+    lock_joints: list[str] = field(default_factory=list)
+    lock_iterations: int | None = None
     torch_threads: int = 1
     quiet: bool = True  # one progress line per iteration instead of rsl_rl's block
 
     def __post_init__(self) -> None:
+        for name in self.lock_joints:
+            hand.joint_index(name)  # a one-line error naming the unknown joint
         if self.ramp_iterations is None and self.ramp_terms is None:
             return
         task = self.sim.task

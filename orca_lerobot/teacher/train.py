@@ -16,6 +16,7 @@ import dataclasses
 import io
 import json
 import os
+import shutil
 import signal
 import time
 from collections.abc import Callable
@@ -27,7 +28,7 @@ from rsl_rl.runners import OnPolicyRunner
 from rsl_rl.utils.logger import Logger
 
 from orca_lerobot import hand
-from orca_lerobot.protocol import PROTOCOL
+from orca_lerobot.protocol import PROTOCOL, TRACKING_CELLS
 from orca_lerobot.rollout.action_space import ActionMap
 from orca_lerobot.rollout.rsl_rl_policy import RslRlPolicy, actor_model_cfg, export_policy
 from orca_lerobot.rollout.trials import format_metrics, run_trials, trial_sim_config
@@ -35,6 +36,7 @@ from orca_lerobot.rollout.vecenv import ACTOR_GROUPS, OrcaVecEnv
 from orca_lerobot.teacher.checkpoint import CHECKPOINT, find_checkpoint, load_checkpoint, save_checkpoint
 from orca_lerobot.teacher.config import TrainConfig, reward_of
 from orca_lerobot.teacher.critic_obs import PHYSICS_GROUP, PhysicsCriticVecEnv
+from orca_lerobot.teacher.joint_lock import LockedActionMap
 
 CURVE = "learning_curve.csv"
 CURVE_FIELDS = (
@@ -55,11 +57,19 @@ CURVE_FIELDS = (
     "eval_dc_45",
     "eval_rpm_65",
     "eval_dc_65",
+    "eval_omega_z_slow",
 )
-# The learning curve's evaluations: (column suffix, signed command rad/s, cube mm or None for the
-# run's own cube). eval_rpm / eval_rpm_neg are +z / -z at the run's cube; the 45 and 65 mm columns
-# are in the run's trained direction (+z for a random sign).
-EVAL_CELLS = (("", PROTOCOL.speed, None), ("_neg", -PROTOCOL.speed, None), ("_45", None, 45), ("_65", None, 65))
+# The learning curve's evaluations: (column suffix, |command| rad/s, sign or 0 for the run's trained
+# direction (+z for a random sign), cube mm or None for the run's own cube, the metrics it logs).
+# eval_rpm / eval_rpm_neg are +z / -z at the run's cube; eval_omega_z_slow is command tracking: the
+# cube's mean omega_z (rad/s, signed by the command) under the slowest tracking command.
+EVAL_CELLS = (
+    ("", PROTOCOL.speed, 1, None, ("rpm", "ra", "dfsr", "dc")),
+    ("_neg", PROTOCOL.speed, -1, None, ("rpm", "dc")),
+    ("_45", PROTOCOL.speed, 0, 45, ("rpm", "dc")),
+    ("_65", PROTOCOL.speed, 0, 65, ("rpm", "dc")),
+    ("_slow", min(speed for _, speed, _ in TRACKING_CELLS), 0, None, ("omega_z",)),
+)
 
 
 def critic_extra(cfg: TrainConfig) -> list[str]:
@@ -69,7 +79,10 @@ def critic_extra(cfg: TrainConfig) -> list[str]:
 
 def make_env(cfg: TrainConfig) -> OrcaVecEnv:
     """The training env of ``cfg``: the task in the actor's action space, with the critic's groups."""
-    action_map = ActionMap.from_scale(cfg.action_scale, cfg.sim.task.home_pose())
+    home = cfg.sim.task.home_pose()
+    action_map = ActionMap.from_scale(cfg.action_scale, home)
+    if cfg.lock_joints:
+        action_map = LockedActionMap(action_map, cfg.lock_joints, home)
     env_class = PhysicsCriticVecEnv if cfg.ppo.critic_physics else OrcaVecEnv
     return env_class(cfg.sim, actor=cfg.actor, action_map=action_map)
 
@@ -160,6 +173,7 @@ class TeacherRunner(OnPolicyRunner):
         self.last_eval: dict | None = None
         self.env_only_steps_per_s = float("nan")
         self.env.sim.set_progress(self.current_learning_iteration)
+        self.update_lock(self.current_learning_iteration)
         self.frozen_actor: dict[str, torch.Tensor] | None = None  # critic warm-up (freeze_actor)
         self.frozen_until = -1
 
@@ -169,6 +183,13 @@ class TeacherRunner(OnPolicyRunner):
         self.frozen_actor = {k: v.detach().clone() for k, v in self.alg.actor.state_dict().items()}
         self.frozen_until = until
         print(f"critic warm-up: the actor is held until iteration {until}", flush=True)
+
+    def update_lock(self, it: int) -> None:
+        """The joint lock holds before iteration ``lock_iterations`` (None: always)."""
+        lock, until = self.env.action_map, self.train_cfg.lock_iterations
+        if isinstance(lock, LockedActionMap) and lock.active and until is not None and it >= until:
+            lock.active = False
+            print(f"joint lock released at iteration {it}: {', '.join(self.train_cfg.lock_joints)}", flush=True)
 
     # ------------------------------------------------------------------ time and logging
     def wall_minutes(self) -> float:
@@ -183,6 +204,7 @@ class TeacherRunner(OnPolicyRunner):
             if it + 1 >= self.frozen_until:
                 self.frozen_actor = None
         self.env.sim.set_progress(it + 1)
+        self.update_lock(it + 1)
         self.logger.writer.add_scalar("Curriculum/ramp_scale", cfg.sim.task.curriculum.ramp(it + 1), it)
         steps = cfg.ppo.num_steps_per_env * self.env.num_envs
         ret = float(np.mean(self.logger.rewbuffer)) if len(self.logger.rewbuffer) else float("nan")
@@ -208,6 +230,7 @@ class TeacherRunner(OnPolicyRunner):
             rpm = f" | eval +z {format_metrics(e)} | -z RPM {e['rpm_neg']['mean']:.2f} DC {e['dc_neg']['mean']:.2f}"
             rpm += f" | 45 mm RPM {e['rpm_45']['mean']:.2f}"
             rpm += f" | 65 mm RPM {e['rpm_65']['mean']:.2f} DC {e['dc_65']['mean']:.2f}"
+            rpm += f" | omega_z {e['omega_z_slow']['mean']:.2f} rad/s at {EVAL_CELLS[-1][1]:g}"
         print(
             f"[{cfg.actor}] it {it} | {row['wall_minutes']:.1f} min | {row['env_steps'] / 1e6:.2f}M steps | "
             f"{row['steps_per_s']} steps/s (learn {100 * row['learn_fraction']:.0f}%) | return {ret:.1f} | "
@@ -237,22 +260,22 @@ class TeacherRunner(OnPolicyRunner):
         the ends of the cube range. Keys: ``rpm``, ``ra``, ``dfsr``, ``dc`` (+z), ``rpm_neg``, ...."""
         cfg = self.train_cfg
         policy = RslRlPolicy(self.alg.get_policy(), cfg.actor, self.env.action_map.to_meta())
+        policy.action_map = self.env.action_map  # with the training's joint lock, if any
         command = cfg.sim.task.command
         trained = 1.0 if command.random_sign else float(command.direction)
         try:
             out = {}
-            for suffix, speed, cube in EVAL_CELLS:
+            for suffix, speed, sign, cube, keys in EVAL_CELLS:
                 sim = trial_sim_config(
                     cube or cfg.sim.cube_size_mm or 55,
                     cfg.eval_envs,
                     cfg.eval_seconds,
                     10_000,
-                    speed if speed is not None else PROTOCOL.speed * trained,
+                    speed * (sign or trained),
                     nthread=1,
                     base=cfg.sim,
                 )
                 result = run_trials(policy, sim)
-                keys = ("rpm", "ra", "dfsr", "dc") if suffix == "" else ("rpm", "dc")
                 out.update({f"{k}{suffix}": result[k] for k in keys})
             return out
         finally:
@@ -303,6 +326,7 @@ class TeacherRunner(OnPolicyRunner):
         self.alg.load(state, None, strict=True)
         self.current_learning_iteration = state["iter"] + 1
         self.env.sim.set_progress(self.current_learning_iteration)
+        self.update_lock(self.current_learning_iteration)
         info = state["infos"]
         if "config" in info:
             self._note_reward_change(path, json.loads(info["config"]))
@@ -365,8 +389,11 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         raise FileExistsError(f"{existing} exists: pass --resume, or choose another run_dir")
     elif cfg.init_from:
         init_actor(runner, cfg.init_from)
-    if cfg.init_from and runner.current_learning_iteration < cfg.critic_warmup_iterations:
-        runner.freeze_actor(cfg.critic_warmup_iterations)  # also when a chunk ended inside the warm-up
+        continue_run(runner, cfg.init_from)
+    if cfg.init_from:
+        warmup_until = shipped_iterations(cfg.init_from) + cfg.critic_warmup_iterations
+        if runner.current_learning_iteration < warmup_until:
+            runner.freeze_actor(warmup_until)  # also when a chunk ended inside the warm-up
     env_only = measure_env_only(runner.env)
     (run_dir / "throughput.json").write_text(json.dumps({"env_only_steps_per_s": round(env_only)}) + "\n")
     print(f"env-only throughput: {env_only:.0f} env steps/s (random actions, no learning)", flush=True)
@@ -397,6 +424,33 @@ def init_actor(runner: TeacherRunner, folder: str | Path) -> None:
     except RuntimeError as exc:
         raise ValueError(f"--init_from {folder}: another architecture than this run's ({exc})") from None
     print(f"actor initialized from {folder}", flush=True)
+
+
+def shipped_iterations(folder: str | Path) -> int:
+    """How many learning iterations the shipped folder's actor had (its last one plus one)."""
+    return int(json.loads((Path(folder) / "config.json").read_text()).get("iteration", -1)) + 1
+
+
+def continue_run(runner: TeacherRunner, folder: str | Path) -> None:
+    """A run from a shipped actor goes on with its clock: the iteration count (so the curriculum
+    stands where it stood), wall time and env steps, and its learning curve as this run's first
+    rows, so that the card and the time-to-skill read off the whole training."""
+    meta = json.loads((Path(folder) / "config.json").read_text())
+    runner.current_learning_iteration = shipped_iterations(folder)
+    runner.wall_before = float(meta.get("wall_minutes", 0.0))
+    runner.env_steps_before = int(meta.get("env_steps", 0))
+    runner.env.sim.set_progress(runner.current_learning_iteration)
+    runner.update_lock(runner.current_learning_iteration)
+    curve, own = Path(folder) / CURVE, runner.run_dir / CURVE
+    if curve.is_file() and not own.exists():
+        own.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(curve, own)
+        upgrade_curve_columns(own)
+    print(
+        f"continuing {folder}: iteration {runner.current_learning_iteration}, {runner.wall_before:.1f} min, "
+        f"{runner.env_steps_before / 1e6:.2f}M env steps",
+        flush=True,
+    )
 
 
 def export(runner: TeacherRunner, out: Path) -> Path:

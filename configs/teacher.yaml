@@ -7,7 +7,9 @@
 # It turns 1.15 rad/s for a 0.5 rad/s command. Fine-tuned from it with the speed term doubled at half
 # its width (reward.scales: {mag: 60}, sigma_mag: 0.25, curriculum.iterations: 0, seed 7000), the
 # learning curve's eval_omega_z_slow stayed at 0.99-1.12 rad/s over 14 min while the mean r_mag and
-# r_dir per step fell (15.7 -> 11.9, 44 -> 34), so it was stopped.
+# r_dir per step fell (15.7 -> 11.9, 44 -> 34), so it was stopped. Continued with this file's reward
+# (--init_from policies/teacher/pos, a 300-iteration critic warm-up, seed 7100), it went the other way
+# within 6 min of the warm-up: 1.07 -> 1.25 rad/s for 0.5, the 65 mm column 4.2 -> 0.5 RPM.
 actor: teacher
 run_dir: runs/teacher_pos  # fine-tuned from the first +z teacher (a copy of runs/teacher)
 sim:

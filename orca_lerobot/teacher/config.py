@@ -62,6 +62,8 @@ class TrainConfig:
     # after each update): the fresh critic's advantages otherwise rewrite a trained actor. Measured
     # here, one update from the shipped +z actor took the 20-s curve's 55 mm column from 14.6 to 6.6
     # RPM (runs/teacher_pos_big), from a fine-tuned one to 0.02 (runs/teacher_pos_big2).
+    # Continuing Proprio- and Extero-PPO from their shipped actors for 29 min, the value loss was still
+    # falling after 50 iterations, but 300 did not keep their speed either (README, Results).
     critic_warmup_iterations: int = 50
     checkpoint_minutes: float = 3.0
     eval_interval: int = 50  # iterations between deterministic evaluations (the learning curve)

@@ -11,17 +11,15 @@ the training world (DR on), the evaluation protocol's cube and seeds; contact fo
 
 from __future__ import annotations
 
-import argparse
 import copy
 import json
-from pathlib import Path
 
 import mujoco
 import numpy as np
 import torch
 from tqdm import tqdm
 
-from orca_lerobot.protocol import PROTOCOL
+from orca_lerobot.eval.gait import gait_parser
 from orca_lerobot.rollout.load import load_policy
 from orca_lerobot.rollout.trials import trial_sim_config
 from orca_lerobot.rollout.vecenv import OrcaVecEnv
@@ -83,14 +81,7 @@ def measure(policy_dir: str, trials: int, seconds: float, seed: int, cube: float
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--policy", default="policies/teacher")
-    p.add_argument("--trials", type=int, default=4)
-    p.add_argument("--seconds", type=float, default=15.0)
-    p.add_argument("--seed", type=int, default=PROTOCOL.seed)
-    p.add_argument("--cube", type=float, default=PROTOCOL.cube_size_mm)
-    p.add_argument("--speeds", type=float, nargs="+", default=[PROTOCOL.speed, -PROTOCOL.speed])
-    p.add_argument("--json", type=Path)
+    p = gait_parser(__doc__, seconds=15.0)
     a = p.parse_args()
     torch.set_num_threads(1)
     rows = [measure(a.policy, a.trials, a.seconds, a.seed, a.cube, s) for s in a.speeds]

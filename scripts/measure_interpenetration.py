@@ -10,16 +10,14 @@ protocol; with --no-hand-contacts the model of the first teacher (hand-hand cont
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
-from pathlib import Path
 
 import numpy as np
 import torch
 from tqdm import tqdm
 
-from orca_lerobot.protocol import PROTOCOL
+from orca_lerobot.eval.gait import gait_parser
 from orca_lerobot.rollout.load import load_policy
 from orca_lerobot.rollout.trials import trial_sim_config
 from orca_lerobot.rollout.vecenv import OrcaVecEnv
@@ -57,15 +55,8 @@ def measure(policy_dir: str, trials: int, seconds: float, seed: int, cube: float
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--policy", default="policies/teacher")
-    p.add_argument("--trials", type=int, default=4)
-    p.add_argument("--seconds", type=float, default=20.0)
-    p.add_argument("--seed", type=int, default=PROTOCOL.seed)
-    p.add_argument("--cube", type=float, default=PROTOCOL.cube_size_mm)
-    p.add_argument("--speeds", type=float, nargs="+", default=[PROTOCOL.speed, -PROTOCOL.speed])
+    p = gait_parser(__doc__, seconds=20.0)
     p.add_argument("--no-hand-contacts", action="store_true")
-    p.add_argument("--json", type=Path)
     a = p.parse_args()
     torch.set_num_threads(1)
     rows = [measure(a.policy, a.trials, a.seconds, a.seed, a.cube, s, not a.no_hand_contacts) for s in a.speeds]

@@ -34,8 +34,8 @@
 # where seed 8000's run without them has 5.3% (7.0 mm) and the shipped -z 6.4%.
 # Why every run lands there: the thumb alone turns the cube about -z (scripts/measure_drive_torque.py,
 # 4 trials x 15 s): the shipped -z, seed 8000 with the mp contacts and seed 8000 with 512 envs all
-# drive it with the thumb's ip link (+18 to +49 mN m along the command, over 95% of the
-# driving torque), the fingers touch the cube in under 3% of the frames, and the cube's friction on
+# drive it with the thumb (+23 to +53 mN m along the command, 99% or more of the driving torque,
+# 81-93% of it its ip link), the fingers touch the cube in under 3% of the frames, and the cube's friction on
 # the palm's heel (the tower box) takes the torque back. The +z gait turns it with the pinky's, ring's
 # and middle finger's pp links (+42, +8, +8 mN m) against the thumb and the palm. Holding the thumb
 # at its home pose so that PPO has to find a finger gait (--lock_joints, seed 8000) did not: -z stayed

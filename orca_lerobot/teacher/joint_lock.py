@@ -1,7 +1,7 @@
 """Joints held at the task's home pose for the first iterations of a training (a gait curriculum).
 
-Every -z run from scratch settles on one gait: the thumb's ip link alone drives the cube (over 95%
-of the driving torque about z, scripts/measure_drive_torque.py), the fingers touch it in under 3% of
+Every -z run from scratch settles on one gait: the thumb alone drives the cube (99% or more of the
+driving torque about z, scripts/measure_drive_torque.py), the fingers touch it in under 3% of
 the frames, and the gait plateaus at 4-7 RPM on the curve. The +z gait drives with the fingers' pp
 links and holds with the thumb. Holding the thumb still takes that attractor away, so PPO has to
 find a finger gait first; releasing it later lets the thumb join. The lock acts on the joint targets after the actor's

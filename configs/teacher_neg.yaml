@@ -35,8 +35,8 @@
 # Why every run lands there: the thumb alone turns the cube about -z (scripts/measure_drive_torque.py,
 # 4 trials x 15 s): the shipped -z, seed 8000 with the mp contacts and seed 8000 with 512 envs all
 # drive it with the thumb (+23 to +53 mN m along the command, 99% or more of the driving torque,
-# 81-93% of it its ip link), the fingers touch the cube in under 3% of the frames, and the cube's friction on
-# the palm's heel (the tower box) takes the torque back. The +z gait turns it with the pinky's, ring's
+# 81-93% of it its ip link), the fingers touch the cube in under 3% of the frames, and the cube's
+# friction on the palm's heel (the tower box) takes the torque back. The +z gait turns it with the pinky's, ring's
 # and middle finger's pp links (+42, +8, +8 mN m) against the thumb and the palm. Holding the thumb
 # at its home pose so that PPO has to find a finger gait (--lock_joints, seed 8000) did not: -z stayed
 # at 0.06-0.14 RPM over 16 min, where the same seed without the lock had 8.2 RPM at 2 min.

@@ -39,7 +39,9 @@
 # friction on the palm's heel (the tower box) takes the torque back. The +z gait turns it with the pinky's, ring's
 # and middle finger's pp links (+42, +8, +8 mN m) against the thumb and the palm. Holding the thumb
 # at its home pose so that PPO has to find a finger gait (--lock_joints, seed 8000) did not: -z stayed
-# at 0.06-0.14 RPM over 16 min, where the same seed without the lock had 8.2 RPM at 2 min.
+# at 0.06-0.14 RPM over 16 min, where the same seed without the lock had 8.2 RPM at 2 min. With the
+# thumb's abduction alone held (lock_joints: [thumb_abd]; its ROM -20 to 42 deg, the hand's one
+# asymmetric abduction): 0.02-0.05 RPM over 11 min. The -z gait is a sweep of the thumb's abduction.
 actor: teacher
 run_dir: runs/teacher_neg
 sim:

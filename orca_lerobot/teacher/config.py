@@ -81,7 +81,8 @@ class TrainConfig:
     # Joints held at the task's home pose (teacher/joint_lock.py) until iteration lock_iterations
     # (None: the whole run), e.g. --lock_joints='[thumb_abd,thumb_mcp,thumb_pip,thumb_dip]'.
     # Measured on -z from scratch (seed 8000), the thumb held: 0.06-0.14 RPM over 16 min, against
-    # 8.2 at 2 min without the lock (configs/teacher_neg.yaml), so no shipped config uses it.
+    # 8.2 at 2 min without the lock (configs/teacher_neg.yaml); the thumb's abduction alone held,
+    # 0.02-0.05 RPM over 11 min. No shipped config uses it.
     lock_joints: list[str] = field(default_factory=list)
     lock_iterations: int | None = None
     torch_threads: int = 1

@@ -41,7 +41,7 @@
 # at its home pose so that PPO has to find a finger gait (--lock_joints, seed 8000) did not: -z stayed
 # at 0.06-0.14 RPM over 16 min, where the same seed without the lock had 8.2 RPM at 2 min. With the
 # thumb's abduction alone held (lock_joints: [thumb_abd]; its ROM -20 to 42 deg, the hand's one
-# asymmetric abduction): 0.02-0.05 RPM over 11 min. The -z gait is a sweep of the thumb's abduction.
+# asymmetric abduction): 0.02-0.05 RPM over 11 min. The -z gait cannot do without that joint.
 actor: teacher
 run_dir: runs/teacher_neg
 sim:

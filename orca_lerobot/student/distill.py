@@ -433,10 +433,11 @@ def distill(cfg: DistillConfig) -> dict[str, Any]:
         f"distill: {len(cfg.recipes)} rounds done; wall time {_duration(wall)} this run, "
         f"{_duration(total)} of collect/aggregate/train over every run ({Path(cfg.out_dir) / STATE})"
     )
+    variant = Path(cfg.student).stem
     print(
         f"final dataset: {root} ({repo_id}); student: {student_policy(cfg, last)}; every other variant on it "
-        f"(this round's seeds are {Path(cfg.student).stem}'s): python scripts/train_students.py --dataset-root "
-        f"{root} --repo-id {repo_id} --exclude {Path(cfg.student).stem} --seeds 0 1 2 (make distill runs both)"
+        f"(this round's seeds are {variant}'s): python scripts/train_students.py --dataset-root "
+        f"{root} --repo-id {repo_id} --exclude {variant} --seeds 0 1 2 (make distill runs both)"
     )
     return {
         "dataset": str(root),

@@ -172,8 +172,7 @@ class TeacherRunner(OnPolicyRunner):
         self.last_save = time.time()
         self.last_eval: dict | None = None
         self.env_only_steps_per_s = float("nan")
-        self.env.sim.set_progress(self.current_learning_iteration)
-        self.update_lock(self.current_learning_iteration)
+        self.set_progress(self.current_learning_iteration)
         self.frozen_actor: dict[str, torch.Tensor] | None = None  # critic warm-up (freeze_actor)
         self.frozen_until = -1
 
@@ -184,8 +183,10 @@ class TeacherRunner(OnPolicyRunner):
         self.frozen_until = until
         print(f"critic warm-up: the actor is held until iteration {until}", flush=True)
 
-    def update_lock(self, it: int) -> None:
-        """The joint lock holds before iteration ``lock_iterations`` (None: always)."""
+    def set_progress(self, it: int) -> None:
+        """Training stands at iteration ``it``: the task's curriculum, and the joint lock, which holds
+        before iteration ``lock_iterations`` (None: always)."""
+        self.env.sim.set_progress(it)
         lock, until = self.env.action_map, self.train_cfg.lock_iterations
         if isinstance(lock, LockedActionMap) and lock.active and until is not None and it >= until:
             lock.active = False
@@ -203,8 +204,7 @@ class TeacherRunner(OnPolicyRunner):
             self.alg.actor.load_state_dict(self.frozen_actor)  # undo this update's actor change
             if it + 1 >= self.frozen_until:
                 self.frozen_actor = None
-        self.env.sim.set_progress(it + 1)
-        self.update_lock(it + 1)
+        self.set_progress(it + 1)
         self.logger.writer.add_scalar("Curriculum/ramp_scale", cfg.sim.task.curriculum.ramp(it + 1), it)
         steps = cfg.ppo.num_steps_per_env * self.env.num_envs
         ret = float(np.mean(self.logger.rewbuffer)) if len(self.logger.rewbuffer) else float("nan")
@@ -325,8 +325,7 @@ class TeacherRunner(OnPolicyRunner):
         state = load_checkpoint(path)
         self.alg.load(state, None, strict=True)
         self.current_learning_iteration = state["iter"] + 1
-        self.env.sim.set_progress(self.current_learning_iteration)
-        self.update_lock(self.current_learning_iteration)
+        self.set_progress(self.current_learning_iteration)
         info = state["infos"]
         if "config" in info:
             self._note_reward_change(path, json.loads(info["config"]))
@@ -391,7 +390,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         init_actor(runner, cfg.init_from)
         continue_run(runner, cfg.init_from)
     if cfg.init_from:
-        warmup_until = shipped_iterations(cfg.init_from) + cfg.critic_warmup_iterations
+        warmup_until = shipped_iterations(shipped_meta(cfg.init_from)) + cfg.critic_warmup_iterations
         if runner.current_learning_iteration < warmup_until:
             runner.freeze_actor(warmup_until)  # also when a chunk ended inside the warm-up
     env_only = measure_env_only(runner.env)
@@ -426,21 +425,25 @@ def init_actor(runner: TeacherRunner, folder: str | Path) -> None:
     print(f"actor initialized from {folder}", flush=True)
 
 
-def shipped_iterations(folder: str | Path) -> int:
-    """How many learning iterations the shipped folder's actor had (its last one plus one)."""
-    return int(json.loads((Path(folder) / "config.json").read_text()).get("iteration", -1)) + 1
+def shipped_meta(folder: str | Path) -> dict:
+    """A shipped PPO folder's config.json: its iteration, wall time, env steps, train config."""
+    return json.loads((Path(folder) / "config.json").read_text())
+
+
+def shipped_iterations(meta: dict) -> int:
+    """How many learning iterations a shipped actor had (its last one plus one)."""
+    return int(meta.get("iteration", -1)) + 1
 
 
 def continue_run(runner: TeacherRunner, folder: str | Path) -> None:
     """A run from a shipped actor goes on with its clock: the iteration count (so the curriculum
     stands where it stood), wall time and env steps, and its learning curve as this run's first
     rows, so that the card and the time-to-skill read off the whole training."""
-    meta = json.loads((Path(folder) / "config.json").read_text())
-    runner.current_learning_iteration = shipped_iterations(folder)
+    meta = shipped_meta(folder)
+    runner.current_learning_iteration = shipped_iterations(meta)
     runner.wall_before = float(meta.get("wall_minutes", 0.0))
     runner.env_steps_before = int(meta.get("env_steps", 0))
-    runner.env.sim.set_progress(runner.current_learning_iteration)
-    runner.update_lock(runner.current_learning_iteration)
+    runner.set_progress(runner.current_learning_iteration)
     curve, own = Path(folder) / CURVE, runner.run_dir / CURVE
     if curve.is_file() and not own.exists():
         own.parent.mkdir(parents=True, exist_ok=True)

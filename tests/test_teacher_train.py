@@ -235,7 +235,7 @@ def test_physics_critic_reads_each_envs_draw_and_the_actor_does_not(tmp_path):
     assert asym.alg.actor.obs_dim == plain.alg.actor.obs_dim
     asym.learn(num_learning_iterations=1)
     a, p = export(asym, tmp_path / "a"), export(plain, tmp_path / "p")
-    run_only = ("train_config", "env_steps")  # where and how long it trained
+    run_only = ("train_config", "env_steps", "wall_minutes")  # where and how long it trained
     meta = [{k: v for k, v in json.loads((d / "config.json").read_text()).items() if k not in run_only} for d in (a, p)]
     assert meta[0] == meta[1]
 

@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup test bench lint demo report report-quick students distill clean
+.PHONY: setup test bench lint demo report report-quick report-distill students distill clean
 
 setup: $(STAMP)
 
@@ -49,9 +49,10 @@ students: setup
 # The whole distillation (issue 14): the DAgger rounds of configs/distill/pt_joint.yaml (each
 # round's student at seeds 0-2), every other PT variant over training seeds 0-2 on the final
 # aggregate (PT-Joint's three are round 2's, same file, budget and data: shipped with its card, not
-# trained again), and the DAgger effect on the target cells (reports/dagger.md); each step resumes
-# or reuses what it finished (a killed student is trained again). The students go under
-# $(DISTILL)/ (out of git) until the teacher meets its targets and they replace policies/.
+# trained again; linked as $(DISTILL)/train/pt_joint_s<k> for the report), and the DAgger effect
+# on the target cells (reports/dagger.md; students trained longer in $(DISTILL)/longer join it);
+# each step resumes or reuses what it finished (a killed student is trained again). The students
+# go under $(DISTILL)/ (out of git) until the teacher meets its targets and they replace policies/.
 DISTILL := outputs/distill/pt_joint
 distill: setup
 	@start=$$(date +%s); \
@@ -60,8 +61,16 @@ distill: setup
 		$(PY) -m orca_lerobot.cli ship-policy --run $(DISTILL)/students/round2 --out $(DISTILL)/policies/pt_joint; } && \
 	$(PY) scripts/train_students.py --dataset-root $(DISTILL)/datasets/aggregate2 --repo-id local/distill_pt_joint_aggregate2 \
 		--exclude pt_joint --seeds 0 1 2 --train-root $(DISTILL)/train --policies $(DISTILL)/policies --students $(DISTILL)/ablations && \
-	$(PY) scripts/eval_dagger.py --distill-dir $(DISTILL) && \
+	$(PY) scripts/eval_dagger.py --distill-dir $(DISTILL) $(if $(wildcard $(DISTILL)/longer),--longer $(DISTILL)/longer) && \
+	for k in 1 2; do ln -sfn ../students/round2_s$$k $(DISTILL)/train/pt_joint_s$$k; done && \
 	echo "make distill: wall time $$(( $$(date +%s) - start )) s"
+
+# The report of the distilled students (every variant over seeds 0-2, the folders `make distill`
+# wrote): reports/distill/. The teacher's and the PPO baselines' records are the main report's
+# (reports/distill/evals/<name> links to reports/evals/<name>); the students' are committed there.
+report-distill: setup
+	$(PY) scripts/make_report.py --mode full --policies $(DISTILL)/policies --students $(DISTILL)/ablations \
+		--train-root $(DISTILL)/train --out reports/distill --cache reports/distill/evals --prune-stale
 
 clean:
 	rm -rf $(VENV) *.egg-info

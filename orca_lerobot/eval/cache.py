@@ -137,6 +137,42 @@ def find_by_name(name: str, protocol: EvalProtocol, cache_dir: Path = CACHE_DIR)
     return {**best, "stale": not current}
 
 
+@cache
+def dataset_fingerprint(root: str) -> str | None:
+    """sha256 of a LeRobot dataset's files (data/ and meta/), 16 hex digits; None if it is not here."""
+    base = Path(root) if Path(root).is_absolute() else ROOT / root
+    files = sorted(p for sub in ("data", "meta") for p in (base / sub).rglob("*") if p.is_file())
+    if not files:
+        return None
+    h = hashlib.sha256()
+    for p in files:
+        h.update(str(p.relative_to(base)).encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def training(policy_dir: str | Path) -> dict | None:
+    """What trained the weights: a PT student's dataset (repo id, root, content fingerprint) and
+    seed from its ``train_config.json``; a PPO actor's simulation seed from its ``config.json``;
+    None for a folder that says neither (a pair of specialists)."""
+    root = Path(policy_dir)
+    if (root / "train_config.json").is_file():
+        cfg = json.loads((root / "train_config.json").read_text())
+        ds = cfg.get("dataset") or {}
+        fp = dataset_fingerprint(str(ds["root"])) if ds.get("root") else None
+        return {
+            "dataset": ds.get("repo_id"),
+            "dataset_root": ds.get("root"),
+            "dataset_fingerprint": fp,
+            "seed": cfg.get("seed"),
+        }
+    if (root / "config.json").is_file():
+        sim = (json.loads((root / "config.json").read_text()).get("train_config") or {}).get("sim") or {}
+        if "seed" in sim:
+            return {"seed": sim["seed"]}
+    return None
+
+
 def store(
     policy_dir: str | Path,
     protocol: EvalProtocol,
@@ -144,11 +180,13 @@ def store(
     cache_dir: Path = CACHE_DIR,
     name: str | None = None,
 ) -> dict:
-    """Write the record atomically; returns it: the result with the protocol, fingerprints and git commit."""
+    """Write the record atomically; returns it: the result with the protocol, fingerprints, what
+    trained the weights and the git commit."""
     record = {
         **result,
         "protocol": dataclasses.asdict(protocol),
         "policy_fingerprint": fingerprint(policy_dir),
+        "training": training(policy_dir),
         "code_fingerprint": code_fingerprint(),
         "git_commit": git_commit(),
         "created": round(time.time(), 1),

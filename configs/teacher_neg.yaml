@@ -42,6 +42,11 @@
 # at 0.06-0.14 RPM over 16 min, where the same seed without the lock had 8.2 RPM at 2 min. With the
 # thumb's abduction alone held (lock_joints: [thumb_abd]; its ROM -20 to 42 deg, the hand's one
 # asymmetric abduction): 0.02-0.05 RPM over 11 min. The -z gait cannot do without that joint.
+# Nor is that joint's lower limit (-20 deg, where the -z gait commands it in 54.5% of frames) what caps
+# the shipped -z gait: its actor with the limit moved out (where it saturates thumb_abd low, the target
+# goes 15 or 30 deg further, the joint's range and clamp widened to match; 55 mm, -1.5 rad/s, 32 x 60 s,
+# seeds 12345+) turned the cube at 4.93 and 3.76 RPM with 9.8 and 11.7 drops per trial, against 5.03 and
+# 2.4 as shipped (a throwaway patch of the joint table; a gait trained with more range is untested).
 actor: teacher
 run_dir: runs/teacher_neg
 sim:

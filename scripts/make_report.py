@@ -301,6 +301,16 @@ class Results:
         ci = hierarchical_ci(groups) if len(groups) > 1 else bootstrap_ci(groups[0])
         return ci.to_json()
 
+    def seed_means(self, name: str, ps: list[EvalProtocol], metric: str) -> list[float]:
+        """Each training seed's mean of ``metric`` over its trials of all ``ps`` (seeds lacking a cell left out)."""
+        out = []
+        for rec, folder in self.policies[name].seeds:
+            recs = [self.records.get(runner.Cell(rec, folder, p)) for p in ps]
+            vals = [v for r in recs if r is not None for v in r["per_trial"][metric] if v is not None]
+            if all(r is not None for r in recs) and vals:
+                out.append(sum(vals) / len(vals))
+        return out
+
     def per_trial(self, name: str, p: EvalProtocol) -> dict:
         """Every seed's trials, concatenated (the claims' pools)."""
         recs = self.seeds(name, p)
@@ -416,7 +426,10 @@ def write_readme(out: Path, args, budget, policies, made, res: Results, parts: d
     L += [
         "Each claim compares per-trial values pooled over the cells where it has power (the grid's hard "
         "conditions and the proxy; claims 4 and 6 over the studies' conditions, paired by env); effect r > 0 "
-        "is the paper's direction; p-values Bonferroni-corrected across the table.",
+        "is the paper's direction; p-values Bonferroni-corrected across the table. The verdict reads the "
+        "trials, which share their training seed; the last column takes each seed's mean over those cells as "
+        "one value (Welch's t, two seeds a side or more): where it does not reject, a seed's luck can explain "
+        "the verdict.",
         "",
         claims.markdown(parts["claims"]) if parts["claims"] else "No claim has both its policies evaluated.",
         "",
@@ -590,7 +603,11 @@ def main(argv: list[str] | None = None) -> Path:
         have = {n: Path(n) for n in policies if all(res.seeds(n, p) for p in needed(policies, budget)[n])}
         extra = claims.reconstruction_rows(rec) + claims.tracking_rows(parts["tracking"])
         parts["claims"] = claims.claims_table(
-            have, base_protocol(budget), run=lambda d, p: res.per_trial(d.name, p), extra=extra
+            have,
+            base_protocol(budget),
+            run=lambda d, p: res.per_trial(d.name, p),
+            extra=extra,
+            seed_means=lambda d, ps, metric: res.seed_means(d.name, ps, metric),
         )
         names = [n for n in TABLE_I if n in policies]
         draw_grid(

@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy import stats
 
 from orca_lerobot.eval import cache, claims, recon_scores, runner
 from orca_lerobot.eval.stats import compare_paired, trend
@@ -86,6 +87,30 @@ def test_claim_6_is_a_trend_test_over_the_cube_sizes():
     (flat,) = claims.finalize(claims.tracking_rows(study(0.0)))
     assert flat["verdict"] == "inconclusive"
     assert claims.tracking_rows(None) == []
+
+
+def test_a_claim_the_trials_pass_and_the_seeds_do_not_says_so():
+    """Three seeds a side whose means overlap, each seed's 32 trials tight around its mean: the pooled
+    trials reject, Welch on the seed means does not."""
+    rng = np.random.default_rng(5)
+    seeds = {"pt_joint": [7.8, 11.1, 10.2], "pt_motor": [5.9, 6.2, 11.4]}
+    trials = {n: [rng.normal(m, 0.3, 32).tolist() for m in ms] for n, ms in seeds.items()}
+    policies = {n: Path(n) for n in seeds}
+
+    def run(folder, protocol):
+        return {"per_trial": {"rpm": sum(trials[folder.name], [])}}
+
+    def seed_means(folder, protocols, metric):
+        return [float(np.mean(t)) for t in trials[folder.name]]
+
+    rows = claims.claims_table(policies, EvalProtocol(trials=32, seconds=60.0), run=run, seed_means=seed_means)
+    (row,) = [r for r in rows if (r["better"], r["worse"]) == ("pt_joint", "pt_motor")]
+    assert row["p"] < 1e-3 and row["n_seeds"] == [3, 3]
+    means = [[float(np.mean(t)) for t in trials[n]] for n in ("pt_joint", "pt_motor")]
+    assert row["p_seeds"] == pytest.approx(stats.ttest_ind(*means, equal_var=False).pvalue)
+    assert row["p_seeds"] > 0.2
+    assert f"| {row['p_seeds']:.2g} (3 vs 3) |" in claims.markdown(rows)
+    assert claims.seed_test([1.0], [2.0, 3.0]) is None  # one seed: no seed-level test
 
 
 def test_bonferroni_spans_every_row_of_the_table():

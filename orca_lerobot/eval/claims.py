@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from scipy import stats
 
 from orca_lerobot.eval.cell import evaluate_cell
 from orca_lerobot.eval.stats import bonferroni, bootstrap_ci, compare, compare_paired, fmt_ci, trend
@@ -92,8 +93,23 @@ def _row(claim, text, metric, better, worse, cells, a, b, effect, p, sign) -> di
     }
 
 
-def policy_rows(policies: dict[str, Path], base: EvalProtocol = PROTOCOL, run: Callable = evaluate_cell) -> list[dict]:
-    """Claims 1, 2, 3, 5: one row per comparison whose two policies exist (uncorrected)."""
+def seed_test(a: list[float], b: list[float]) -> float | None:
+    """Welch's t on the training seeds' means (the seed as the unit, uncorrected); None under two
+    seeds a side. A seed's spread the trials cannot see shows here."""
+    if len(a) < 2 or len(b) < 2:
+        return None
+    p = stats.ttest_ind(a, b, equal_var=False).pvalue
+    return float(p) if np.isfinite(p) else None
+
+
+def policy_rows(
+    policies: dict[str, Path],
+    base: EvalProtocol = PROTOCOL,
+    run: Callable = evaluate_cell,
+    seed_means: Callable[[Path, list[EvalProtocol], str], list[float]] | None = None,
+) -> list[dict]:
+    """Claims 1, 2, 3, 5: one row per comparison whose two policies exist (uncorrected); with
+    ``seed_means`` (each training seed's mean over the pooled cells), also the seed-level test."""
     rows = []
     for c in (c for c in comparisons() if c.better in policies and c.worse in policies):
         ps = cells(c, base)
@@ -116,6 +132,9 @@ def policy_rows(policies: dict[str, Path], base: EvalProtocol = PROTOCOL, run: C
                 sign,
             )
         )
+        if seed_means is not None:
+            sa, sb = seed_means(policies[c.better], ps, c.metric), seed_means(policies[c.worse], ps, c.metric)
+            rows[-1].update({"p_seeds": seed_test(sa, sb), "n_seeds": [len(sa), len(sb)]})
     return rows
 
 
@@ -207,24 +226,26 @@ def claims_table(
     base: EvalProtocol = PROTOCOL,
     run: Callable = evaluate_cell,
     extra: list[dict] | None = None,
+    seed_means: Callable[[Path, list[EvalProtocol], str], list[float]] | None = None,
 ) -> list[dict]:
     """Every claim that can be tested: the policy comparisons (claims 1, 2, 3, 5) and ``extra`` rows
     (claims 4 and 6, from ``reconstruction_rows`` / ``tracking_rows``); Bonferroni over all of them."""
-    rows = policy_rows(policies, base, run) + list(extra or [])
+    rows = policy_rows(policies, base, run, seed_means) + list(extra or [])
     return finalize(sorted(rows, key=lambda r: r["claim"]))
 
 
 def markdown(rows: list[dict]) -> str:
     lines = [
         "| # | claim | metric | A (paper: better or larger) | B | A: mean [95% CI] | B: mean [95% CI] | effect r "
-        "| p (Bonferroni) | verdict |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| p (Bonferroni) | verdict | p (seeds: Welch, uncorrected) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         p = "n/a" if r["p_bonferroni"] is None else f"{r['p_bonferroni']:.2g}"
         e = "n/a" if r["effect_r"] is None else f"{r['effect_r']:+.2f}"
+        ps = "n/a" if r.get("p_seeds") is None else f"{r['p_seeds']:.2g} ({r['n_seeds'][0]} vs {r['n_seeds'][1]})"
         lines.append(
             f"| {r['claim']} | {r['text']} | {r['metric']} | {r['better']} | {r['worse']} | {fmt_ci(r['a'])} | "
-            f"{fmt_ci(r['b'])} | {e} | {p} | {r['verdict']} |"
+            f"{fmt_ci(r['b'])} | {e} | {p} | {r['verdict']} | {ps} |"
         )
     return "\n".join(lines)

@@ -39,31 +39,36 @@ CODE = (
 NOT_ON_THE_PATH = {"orca_lerobot/rollout/collect.py"}
 
 
+def files_sha256(base: Path, files: list[Path]) -> str:
+    """sha256 over each file's path (relative to ``base``) and bytes, in the given order, 16 hex digits."""
+    h = hashlib.sha256()
+    for p in files:
+        h.update(str(p.relative_to(base)).encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
 def fingerprint(policy_dir: str | Path) -> str:
     """sha256 of the policy's weights and configs (cards and plots left out), 16 hex digits."""
     root = Path(policy_dir)
-    h = hashlib.sha256()
     files = sorted(p for p in root.rglob("*") if p.is_file() and p.name not in CARD_FILES)
     if not files:
         raise FileNotFoundError(f"{root}: no policy files to fingerprint")
-    for p in files:
-        h.update(str(p.relative_to(root)).encode())
-        h.update(p.read_bytes())
-    return h.hexdigest()[:16]
+    return files_sha256(root, files)
 
 
 @cache
 def code_fingerprint() -> str:
     """sha256 of the source an evaluation runs (``CODE``): results depend on the physics."""
-    h = hashlib.sha256()
+    files = []
     for rel in CODE:
         path = ROOT / rel
-        for p in sorted(path.rglob("*.py")) if path.is_dir() else [path]:
-            if str(p.relative_to(ROOT)) in NOT_ON_THE_PATH:
-                continue
-            h.update(str(p.relative_to(ROOT)).encode())
-            h.update(p.read_bytes())
-    return h.hexdigest()[:16]
+        files += [
+            p
+            for p in (sorted(path.rglob("*.py")) if path.is_dir() else [path])
+            if str(p.relative_to(ROOT)) not in NOT_ON_THE_PATH
+        ]
+    return files_sha256(ROOT, files)
 
 
 def git_commit() -> str | None:
@@ -142,13 +147,7 @@ def dataset_fingerprint(root: str) -> str | None:
     """sha256 of a LeRobot dataset's files (data/ and meta/), 16 hex digits; None if it is not here."""
     base = Path(root) if Path(root).is_absolute() else ROOT / root
     files = sorted(p for sub in ("data", "meta") for p in (base / sub).rglob("*") if p.is_file())
-    if not files:
-        return None
-    h = hashlib.sha256()
-    for p in files:
-        h.update(str(p.relative_to(base)).encode())
-        h.update(p.read_bytes())
-    return h.hexdigest()[:16]
+    return files_sha256(base, files) if files else None
 
 
 def training(policy_dir: str | Path) -> dict | None:

@@ -26,14 +26,22 @@
 # 7-21 min, 5.9 and 5.5 at 20.7 min (without: 5.5 and 6.3 at 21.2 min). Nor the batch: 512 envs
 # (the curriculum over 500 iterations, the same wall time), seed 8000: 4.3-6.5 RPM over 3-23 min,
 # 4.3 at 23.1 min (without: 4.8 at 23.0); only its 45 mm column was higher over 7-23 min
-# (4.6-6.3 RPM, without 1.8-3.3). Nor the contacts sim/model.py lacks (each finger's first link, mp,
-# against its neighbour's links: 15 body pairs apart at the zero pose, added by a throwaway patch of
-# hand_contact_pairs): seed 8000 6.5-7.7 RPM over 11-27 min (without: 4.8-6.9), then 3.9-6.0 over
-# 29-47 min; seed 9000 5.9-7.2 over 2-19 min (without: 5.7-7.0). But that gait kept the fingers apart:
-# 0.25% of its frames over 2 mm (deepest 4.6 mm; scripts/measure_interpenetration.py, -1.5 rad/s),
-# where seed 8000's run without them has 5.3% (7.0 mm) and the shipped -z 6.4%.
+# (4.6-6.3 RPM, without 1.8-3.3). The contacts sim/model.py
+# lacked until 2026-12-20 (each finger's first link, mp, against its neighbour's links: 15 body
+# pairs, now NEIGHBOUR_LINKS there) do not lift it either (seed 8000 with a throwaway patch of them:
+# 6.5-7.7 RPM over 11-27 min, then 3.9-6.0 over 29-47 min), but they keep the gait physical. So the
+# shipped -z is that run with them in the model: seed 8000, 48.5 min in two chunks (18.6 + 30), 5.1-6.4
+# RPM on the curve at the end; 0.0% of its frames have two links over 2 mm inside each other (deepest
+# 1.2 mm; scripts/measure_interpenetration.py, 55 mm, -1.5 rad/s) where the -z it replaced (152 min,
+# without them) had 6.4% (6.1 mm). Under the protocol (32 x 60 s, seeds 12345+, paired on the seeds
+# with the one it replaced, Wilcoxon): 55 mm 4.81 RPM (was 5.03, p = 0.89), 45 mm 3.04 (4.14, p = 0.027),
+# 65 mm 2.55 (1.37, p = 0.023); drops per trial 4.8 / 1.0 / 14.4 (were 2.4 / 0.0 / 26.3).
+# Not every seed's gait keeps the fingers apart with them: seed 9000, side by side, was at 7.0-7.7 RPM
+# on the curve at 9-21 min but pressed neighbouring fingers together (middle pp on ring pp, index pp
+# on middle pp: soft contacts under load), 8.3% of frames over 2 mm at 31 min, 4.3% at 61 min
+# (runs/teacher_neg_mp_s9000, not shipped; at 31 min, 55 mm: 5.14 RPM with 12.1 drops per trial).
 # Why every run lands there: the thumb alone turns the cube about -z (scripts/measure_drive_torque.py,
-# 4 trials x 15 s): the shipped -z, seed 8000 with the mp contacts and seed 8000 with 512 envs all
+# 4 trials x 15 s): the -z shipped before, seed 8000 with the mp contacts and seed 8000 with 512 envs all
 # drive it with the thumb (+23 to +53 mN m along the command, 99% or more of the driving torque,
 # 81-93% of it its ip link), the fingers touch the cube in under 3% of the frames, and the cube's
 # friction on the palm's heel (the tower box) takes the torque back. The +z gait turns it with the pinky's, ring's
@@ -43,10 +51,10 @@
 # thumb's abduction alone held (lock_joints: [thumb_abd]; its ROM -20 to 42 deg, the hand's one
 # asymmetric abduction): 0.02-0.05 RPM over 11 min. The -z gait cannot do without that joint.
 # Nor is that joint's lower limit (-20 deg, where the -z gait commands it in 54.5% of frames) what caps
-# the shipped -z gait: its actor with the limit moved out (where it saturates thumb_abd low, the target
+# the -z gait shipped before (152 min): its actor with the limit moved out (where it saturates thumb_abd low, the target
 # goes 15 or 30 deg further, the joint's range and clamp widened to match; 55 mm, -1.5 rad/s, 32 x 60 s,
 # seeds 12345+) turned the cube at 4.93 and 3.76 RPM with 9.8 and 11.7 drops per trial, against 5.03 and
-# 2.4 as shipped (a throwaway patch of the joint table; a gait trained with more range is untested).
+# 2.4 as it was (a throwaway patch of the joint table; a gait trained with more range is untested).
 actor: teacher
 run_dir: runs/teacher_neg
 sim:
@@ -54,7 +62,7 @@ sim:
   cube_size_mm: 55
   cube_size_range_mm: [45, 65]  # drawn per env at each reset (the paper's cubes and all between)
   nthread: 1
-  seed: 1000
+  seed: 8000  # the shipped -z (above)
   task:
     max_step_rad: 0.3  # the hand's rate limit (OrcaHandConfig.max_step_rad), applied in training too
     latency_steps: 1  # readings 0-1 control step late, per episode

@@ -277,6 +277,26 @@ def study_jobs(policies: dict[str, Policy], budget: dict, args, out: Path, cache
     return jobs
 
 
+def committed_recon(budget: dict, cache_dir: Path) -> dict[str, dict | None]:
+    """The reconstruction study's committed records, per condition, when its students' weights are
+    not here (so the report regenerates without retraining, as the cells do)."""
+    return {
+        cond: reconstruction.find_condition(
+            cond,
+            EvalProtocol(
+                trials=budget["recon_envs"],
+                seconds=budget["recon_seconds"],
+                seed=PROTOCOL.seed,
+                speed=PROTOCOL.speed,
+                condition=cond,
+            ),
+            list(tables.RECON_MODELS),
+            cache_dir,
+        )
+        for cond in budget["recon_conditions"]
+    }
+
+
 # ---------------------------------------------------------------------------------------------- numbers
 class Results:
     """The cells' records by (policy name, protocol), every seed's."""
@@ -487,7 +507,7 @@ def write_readme(out: Path, args, budget, policies, made, res: Results, parts: d
         L += [
             "Not run: the reconstruction students ("
             + ", ".join(tables.RECON_MODELS.values())
-            + ") have no weights here.",
+            + ") have no weights here, and no committed record of theirs matches this study.",
             "",
         ]
     else:
@@ -498,6 +518,16 @@ def write_readme(out: Path, args, budget, policies, made, res: Results, parts: d
             "constant-mean predictor (the cell's mean true position: the best constant in hindsight) and the "
             "last-known position (where the cube was placed, held until it is re-placed).",
             "",
+            *(
+                [
+                    "† Read from committed records made by other code (the students' weights are not here): "
+                    + ", ".join(c for c, r in rec.items() if r and r.get("stale"))
+                    + ".",
+                    "",
+                ]
+                if any(r and r.get("stale") for r in rec.values())
+                else []
+            ),
             reconstruction.study_markdown(rec, parts["recon_tests"]),
             "",
             "![RMSE over the grid](recon_grid.png)",
@@ -591,6 +621,7 @@ def main(argv: list[str] | None = None) -> Path:
         res = Results(policies, done["cells"])
         parts: dict = {}
         rec = {j.kwargs["condition"]: done["jobs"].get(j.label) for j in jobs if j.label.startswith("reconstruction")}
+        rec = rec or committed_recon(budget, cache_dir)
         parts["recon"] = rec
         parts["recon_tests"] = reconstruction.study_tests(rec)
         if rec.get("nominal"):

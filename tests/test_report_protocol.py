@@ -1,5 +1,6 @@
 """The report's statistics, baselines, claims and cache, on numbers with known answers (no simulation)."""
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -175,6 +176,32 @@ def test_a_record_made_by_other_code_is_marked_stale(tmp_path, monkeypatch):
     assert cache.prune_stale(["someone_else"], tmp_path / "evals") == 0
     assert cache.prune_stale(["pt_motor_mlp"], tmp_path / "evals") == 1
     assert not list((tmp_path / "evals" / "pt_motor_mlp").glob("*.json"))
+
+
+def test_the_reconstruction_study_is_read_back_without_its_students(tmp_path, monkeypatch):
+    from orca_lerobot.eval.reconstruction import find_condition
+
+    p = EvalProtocol(trials=4, seconds=2.0, condition="pushes")
+    models = ["Transformer", "LSTM", "MLP"]
+    base = {"condition": "pushes", "protocol": dataclasses.asdict(p), "models": models}
+    old = {**base, "object_total_mm": {"Transformer": [9.0]}}  # before records named their code
+    now = {
+        **base,
+        "code_fingerprint": cache.code_fingerprint(),
+        "created": 1.0,
+        "object_total_mm": {"Transformer": [5.0]},
+    }
+    cache.write_record(tmp_path / "reconstruction" / "pushes_aaa.json", old)
+    other = dataclasses.replace(p, trials=8)  # another cell of the study is not confused with it
+    cache.write_record(tmp_path / "reconstruction" / "pushes_bbb.json", {**now, "protocol": dataclasses.asdict(other)})
+    got = find_condition("pushes", p, models, tmp_path)
+    assert got["object_total_mm"]["Transformer"] == [9.0] and got["stale"] is True
+    cache.write_record(tmp_path / "reconstruction" / "pushes_ccc.json", now)
+    got = find_condition("pushes", p, models, tmp_path)
+    assert got["object_total_mm"]["Transformer"] == [5.0] and got["stale"] is False
+    assert find_condition("pushes", p, ["Transformer"], tmp_path) is None  # other models
+    monkeypatch.setattr(cache, "code_fingerprint", lambda: "changed-code")
+    assert find_condition("pushes", p, models, tmp_path)["stale"] is True
 
 
 def test_the_runner_evaluates_nothing_the_cache_holds(tmp_path):

@@ -86,6 +86,37 @@ def test_fingers_collide_with_each_other_and_the_home_pose_is_free():
     assert -0.002 < worst < margin + 0.0005  # they meet (within the contact margin), < 2 mm inside
 
 
+def test_a_finger_first_link_stops_at_its_neighbour():
+    """Middle and ring abducted together with the ring curled: the middle's first link (mp) lies
+    4.5 mm inside the ring's pp without the mp pairs; with them it stops at the contact margin."""
+    m = build_model(ModelConfig(cube_size_mm=None))
+    d = mujoco.MjData(m)
+    home = T.TaskConfig().home_pose()
+    d.qpos[[m.jnt_qposadr[m.joint(n).id] for n in H.JOINT_NAMES]] = home
+    mujoco.mj_forward(m, d)
+    target = home.copy()
+    for joint, deg in (("middle_abd", -37), ("ring_abd", -37), ("ring_mcp", 90)):
+        target[H.joint_index(joint)] = np.deg2rad(deg)
+    links = [("right_middle_mp", f"right_ring_{b}") for b in ("mp", "pp", "ip")]
+    links += [(f"right_middle_{b}", "right_ring_mp") for b in ("pp", "ip")]
+    body = {m.body(i).name: i for i in range(m.nbody)}
+    pairs = [
+        (g1, g2)
+        for b1, b2 in links
+        for g1 in np.flatnonzero(m.geom_bodyid == body[b1])
+        for g2 in np.flatnonzero(m.geom_bodyid == body[b2])
+    ]
+    shaper = CommandShaper(0.8, 0.3, True)
+    shaper.reset(home)
+    worst = np.inf
+    for _ in range(40):
+        d.ctrl[:] = shaper(target)
+        for _ in range(DECIMATION):
+            mujoco.mj_step(m, d)
+        worst = min(worst, *(mujoco.mj_geomDistance(m, d, g1, g2, 0.05, np.zeros(6)) for g1, g2 in pairs))
+    assert worst > -0.002
+
+
 def test_cube_size_outside_the_range_is_refused():
     with pytest.raises(ValueError, match="40-70 mm"):
         check_cube_size(80)

@@ -90,6 +90,28 @@ def load_reconstructing(path: Path):
 
 
 # ---------------------------------------------------------------------------------------------- the study over the grid
+def find_condition(condition: str, protocol, models: list[str], cache_dir: str | Path) -> dict | None:
+    """The committed record of one condition of the study, for a report whose students' weights are
+    not here: same models (by their role), condition and cell; the current code's if there is one,
+    else the newest, returned with ``"stale": true`` (a record made by other code, or before records
+    said which code made them)."""
+    import dataclasses
+
+    from orca_lerobot.eval import cache
+
+    want, code = dataclasses.asdict(protocol), cache.code_fingerprint()
+    hits = []
+    for path in sorted((Path(cache_dir) / "reconstruction").glob(f"{condition}_*.json")):
+        rec = cache.read_record(path)
+        if rec and rec.get("protocol") == want and rec.get("models") == list(models):
+            hits.append(rec)
+    if not hits:
+        return None
+    current = [r for r in hits if r.get("code_fingerprint") == code]
+    best = max(current or hits, key=lambda r: r.get("created", 0.0))
+    return {**best, "stale": not current}
+
+
 def study_key(models: Mapping[str, Path], driver: Path | None, protocol, extra: dict) -> str:
     import dataclasses
 
@@ -149,6 +171,8 @@ def run_condition(
     out = {
         "condition": condition,
         "protocol": dataclasses.asdict(protocol),
+        "code_fingerprint": cache.code_fingerprint(),
+        "created": time.time(),
         "models": list(models),
         "driver": str(drv) if drv else next(iter(models)),
         "driver_drops": metrics["dc"],

@@ -36,9 +36,14 @@ CUBE_CONTYPE, CUBE_CONAFFINITY = 2, 1
 # cube geom's friction, and that value is written as the average of the two materials
 # (``combined_friction``; per env by the randomizer).
 CUBE_PRIORITY = 1
-FINGER_LINKS = ("pp", "ip")  # the proximal and distal links that can meet another finger
+FINGER_LINKS = ("pp", "ip")  # the proximal and distal links that can meet the thumb
 THUMB_LINKS = ("pp", "ip", "dp")
 NEIGHBOURS = (("index", "middle"), ("middle", "ring"), ("ring", "pinky"))
+# A finger's first link (mp, the abduction knuckle) meets its neighbour's links when the two
+# spread against each other: the -z gait pushed mp inside the neighbour's pp in a fifth of its
+# over-2-mm frames while these pairs were missing. All 15 such body pairs are 4.5-50 mm apart at
+# the zero pose.
+NEIGHBOUR_LINKS = ("mp", "pp", "ip")
 
 
 @dataclass(frozen=True)
@@ -77,9 +82,10 @@ def combined_friction(cube: float | np.ndarray, hand_: float | np.ndarray) -> fl
 
 
 def hand_contact_pairs() -> list[tuple[str, str]]:
-    """Body pairs of the hand that can touch: the thumb against every finger, neighbouring fingers,
-    and each fingertip link against the palm (the proximal links overlap the palm at the zero pose
-    by construction of the fitted shapes, so they are left out; adjacent links stay excluded)."""
+    """Body pairs of the hand that can touch: the thumb against every finger, neighbouring fingers
+    (their first links included), and each fingertip link against the palm (the proximal links
+    overlap the palm at the zero pose by construction of the fitted shapes, so they are left out;
+    adjacent links stay excluded)."""
     pairs = [
         (f"right_thumb_{a}", f"right_{f}_{b}")
         for a in THUMB_LINKS
@@ -87,7 +93,10 @@ def hand_contact_pairs() -> list[tuple[str, str]]:
         for b in FINGER_LINKS
     ]
     pairs += [
-        (f"right_{f1}_{a}", f"right_{f2}_{b}") for f1, f2 in NEIGHBOURS for a in FINGER_LINKS for b in FINGER_LINKS
+        (f"right_{f1}_{a}", f"right_{f2}_{b}")
+        for f1, f2 in NEIGHBOURS
+        for a in NEIGHBOUR_LINKS
+        for b in NEIGHBOUR_LINKS
     ]
     pairs += [("right_palm", f"right_{f}_{'dp' if f == 'thumb' else 'ip'}") for f in hand.FINGERS]
     return pairs

@@ -449,7 +449,8 @@ def write_readme(out: Path, args, budget, policies, made, res: Results, parts: d
         "is the paper's direction; p-values Bonferroni-corrected across the table. The verdict reads the "
         "trials, which share their training seed; the last column takes each seed's mean over those cells as "
         "one value (Welch's t, two seeds a side or more): where it does not reject, a seed's luck can explain "
-        "the verdict.",
+        "the verdict. A policy whose cells are read from records other code made (†) is compared only with "
+        "another such: across two physics models a difference is no ablation's effect.",
         "",
         claims.markdown(parts["claims"]) if parts["claims"] else "No claim has both its policies evaluated.",
         "",
@@ -631,7 +632,9 @@ def main(argv: list[str] | None = None) -> Path:
             recon_figures.plot_study_bars(rec, out / "recon_grid.png")
         parts["tracking"] = done["jobs"].get("tracking")
         parts["pictures"] = done["jobs"].get("pictures")
-        have = {n: Path(n) for n in policies if all(res.seeds(n, p) for p in needed(policies, budget)[n])}
+        plan = needed(policies, budget)
+        have = {n: Path(n) for n in policies if all(res.seeds(n, p) for p in plan[n])}
+        stale = frozenset(n for n in have if any(res.stale(n, p) for p in plan[n]))
         extra = claims.reconstruction_rows(rec) + claims.tracking_rows(parts["tracking"])
         parts["claims"] = claims.claims_table(
             have,
@@ -639,6 +642,7 @@ def main(argv: list[str] | None = None) -> Path:
             run=lambda d, p: res.per_trial(d.name, p),
             extra=extra,
             seed_means=lambda d, ps, metric: res.seed_means(d.name, ps, metric),
+            stale=stale,
         )
         names = [n for n in TABLE_I if n in policies]
         draw_grid(

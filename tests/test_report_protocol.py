@@ -204,6 +204,19 @@ def test_the_reconstruction_study_is_read_back_without_its_students(tmp_path, mo
     assert find_condition("pushes", p, models, tmp_path)["stale"] is True
 
 
+def test_a_claim_never_compares_a_stale_policy_with_a_current_one():
+    def run(d, p):
+        rpm = {"pt_joint": 9.0, "pt_joint_w1": 3.0, "pt_joint_w3": 3.5}[d.name]
+        return {"per_trial": {m: [rpm] * 8 for m in ("rpm", "dc", "dfsr")}}
+
+    policies = {n: Path(n) for n in ("pt_joint", "pt_joint_w1", "pt_joint_w3")}
+    pairs = lambda rows: {(r["better"], r["worse"]) for r in rows}  # noqa: E731
+    both = claims.policy_rows(policies, EvalProtocol(trials=8, seconds=2.0), run)
+    assert ("pt_joint", "pt_joint_w1") in pairs(both) and ("pt_joint", "pt_joint_w3") in pairs(both)
+    stale = frozenset({"pt_joint_w1", "pt_joint_w3"})  # read from records of another model
+    assert pairs(claims.policy_rows(policies, EvalProtocol(trials=8, seconds=2.0), run, stale=stale)) == set()
+
+
 def test_the_runner_evaluates_nothing_the_cache_holds(tmp_path):
     folder = _fake_policy(tmp_path, "pt_joint")
     p = EvalProtocol(trials=4, seconds=2.0)

@@ -58,6 +58,20 @@ def test_every_reset_starts_with_the_fingers_clear_of_the_cube():
             assert gap > 0.0, (size, env, gap)
 
 
+def _closest_approach(m: mujoco.MjModel, d: mujoco.MjData, target: np.ndarray, pairs: list) -> float:
+    """Drive the hand from its home pose to ``target`` through the hand's command path for 2 s; the
+    smallest distance (m, negative inside) any geom pair of ``pairs`` reaches on the way."""
+    shaper = CommandShaper(0.8, 0.3, True)
+    shaper.reset(T.TaskConfig().home_pose())
+    worst = np.inf
+    for _ in range(40):
+        d.ctrl[:] = shaper(target)
+        for _ in range(DECIMATION):
+            mujoco.mj_step(m, d)
+        worst = min(worst, *(mujoco.mj_geomDistance(m, d, g1, g2, 0.05, np.zeros(6)) for g1, g2 in pairs))
+    return worst
+
+
 def test_fingers_collide_with_each_other_and_the_home_pose_is_free():
     m = build_model(ModelConfig(cube_size_mm=None))
     assert m.npair > 30
@@ -71,17 +85,7 @@ def test_fingers_collide_with_each_other_and_the_home_pose_is_free():
     target = T.TaskConfig().home_pose()
     target[H.joint_index("thumb_abd")] = H.ROM_HIGH[H.joint_index("thumb_abd")]
     target[H.joint_index("index_mcp")] = np.deg2rad(80)
-    shaper = CommandShaper(0.8, 0.3, True)
-    shaper.reset(T.TaskConfig().home_pose())
-    worst = np.inf
-    for _ in range(40):
-        d.ctrl[:] = shaper(target)
-        for _ in range(DECIMATION):
-            mujoco.mj_step(m, d)
-        gaps = [
-            mujoco.mj_geomDistance(m, d, m.pair_geom1[i], m.pair_geom2[i], 0.05, np.zeros(6)) for i in range(m.npair)
-        ]
-        worst = min(worst, *gaps)
+    worst = _closest_approach(m, d, target, list(zip(m.pair_geom1, m.pair_geom2, strict=True)))
     margin = ModelConfig().hand_contact_margin
     assert -0.002 < worst < margin + 0.0005  # they meet (within the contact margin), < 2 mm inside
 
@@ -106,15 +110,7 @@ def test_a_finger_first_link_stops_at_its_neighbour():
         for g1 in np.flatnonzero(m.geom_bodyid == body[b1])
         for g2 in np.flatnonzero(m.geom_bodyid == body[b2])
     ]
-    shaper = CommandShaper(0.8, 0.3, True)
-    shaper.reset(home)
-    worst = np.inf
-    for _ in range(40):
-        d.ctrl[:] = shaper(target)
-        for _ in range(DECIMATION):
-            mujoco.mj_step(m, d)
-        worst = min(worst, *(mujoco.mj_geomDistance(m, d, g1, g2, 0.05, np.zeros(6)) for g1, g2 in pairs))
-    assert worst > -0.002
+    assert _closest_approach(m, d, target, pairs) > -0.002
 
 
 def test_cube_size_outside_the_range_is_refused():

@@ -135,6 +135,12 @@ def find_by_name(name: str, protocol: EvalProtocol, cache_dir: Path = CACHE_DIR)
         rec = _read(path)
         if rec is not None and rec.get("protocol") == want:
             hits.append(rec)
+    return newest_current(hits)
+
+
+def newest_current(hits: list[dict]) -> dict | None:
+    """Of the records that match a cell, the current code's if any, else any; the newest of those,
+    with ``"stale"`` saying whether other code made it (a record that names no code counts so)."""
     if not hits:
         return None
     current = [r for r in hits if r.get("code_fingerprint") == code_fingerprint()]

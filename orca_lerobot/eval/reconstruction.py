@@ -99,17 +99,13 @@ def find_condition(condition: str, protocol, models: list[str], cache_dir: str |
 
     from orca_lerobot.eval import cache
 
-    want, code = dataclasses.asdict(protocol), cache.code_fingerprint()
+    want = dataclasses.asdict(protocol)
     hits = []
     for path in sorted((Path(cache_dir) / "reconstruction").glob(f"{condition}_*.json")):
         rec = cache.read_record(path)
         if rec and rec.get("protocol") == want and rec.get("models") == list(models):
             hits.append(rec)
-    if not hits:
-        return None
-    current = [r for r in hits if r.get("code_fingerprint") == code]
-    best = max(current or hits, key=lambda r: r.get("created", 0.0))
-    return {**best, "stale": not current}
+    return cache.newest_current(hits)
 
 
 def study_key(models: Mapping[str, Path], driver: Path | None, protocol, extra: dict) -> str:

@@ -250,15 +250,7 @@ def study_jobs(policies: dict[str, Policy], budget: dict, args, out: Path, cache
     if all(recon.values()):
         cost = 3 * runner.CELL_COST_S["pt"] * budget["recon_envs"] * budget["recon_seconds"] / 1920
         for cond in budget["recon_conditions"]:
-            kwargs = dict(
-                models=recon,
-                condition=cond,
-                envs=budget["recon_envs"],
-                seconds=budget["recon_seconds"],
-                seed=PROTOCOL.seed,
-                speed=PROTOCOL.speed,
-                cache_dir=str(cache_dir),
-            )
+            kwargs = dict(models=recon, condition=cond, cache_dir=str(cache_dir), **recon_cell(budget))
             jobs.append(runner.Job(f"reconstruction {cond}", reconstruction.run_condition, kwargs, cost))
     kwargs = dict(
         out_dir=str(out),
@@ -277,21 +269,17 @@ def study_jobs(policies: dict[str, Policy], budget: dict, args, out: Path, cache
     return jobs
 
 
+def recon_cell(budget: dict) -> dict:
+    """The reconstruction study's rollouts at this budget (``reconstruction.study_protocol``'s arguments)."""
+    return dict(envs=budget["recon_envs"], seconds=budget["recon_seconds"], seed=PROTOCOL.seed, speed=PROTOCOL.speed)
+
+
 def committed_recon(budget: dict, cache_dir: Path) -> dict[str, dict | None]:
     """The reconstruction study's committed records, per condition, when its students' weights are
     not here (so the report regenerates without retraining, as the cells do)."""
     return {
         cond: reconstruction.find_condition(
-            cond,
-            EvalProtocol(
-                trials=budget["recon_envs"],
-                seconds=budget["recon_seconds"],
-                seed=PROTOCOL.seed,
-                speed=PROTOCOL.speed,
-                condition=cond,
-            ),
-            list(tables.RECON_MODELS),
-            cache_dir,
+            cond, reconstruction.study_protocol(cond, **recon_cell(budget)), list(tables.RECON_MODELS), cache_dir
         )
         for cond in budget["recon_conditions"]
     }

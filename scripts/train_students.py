@@ -11,8 +11,9 @@ PT-Motor, what the demo and the README's numbers need) to ``policies/<name>``, t
 evaluation records are committed under ``reports/evals/<name>/``, so the report reads them when the
 weights are not here. Other seeds stay in ``outputs/train/`` (the report's intervals use them).
 
-A shipped name (``policies/<name>/model.safetensors``) trained on the same dataset is not retrained
-unless ``--overwrite``; one trained on another dataset is refused (``--overwrite`` replaces it); a
+A shipped name (``policies/<name>/model.safetensors``) trained on the same dataset (the content
+fingerprint train-pt recorded in its ``dataset.json``) is not retrained unless ``--overwrite``; one
+trained on another dataset, or before train-pt recorded it, is refused (``--overwrite`` replaces it); a
 run that this script started with the same train-pt arguments (the first line of its log) is reused
 if it finished and started again if it was killed, so a killed ``make distill`` resumes; any other
 non-empty run folder is refused before any work.  ``--overwrite`` removes only
@@ -28,7 +29,6 @@ folders this script or train-pt wrote.  Any other ``--key=value`` is passed to t
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import shlex
@@ -39,6 +39,7 @@ from pathlib import Path
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
+from orca_lerobot.data.fingerprint import dataset_fingerprint, read_training_data  # noqa: E402
 from orca_lerobot.protocol import PROTOCOL  # noqa: E402
 from orca_lerobot.student.train import is_finished  # noqa: E402
 from orca_lerobot.student.variants import (  # noqa: E402
@@ -171,10 +172,18 @@ def is_train_pt_run(run: Path) -> bool:
     return run.is_dir() and ((run / "loss_curve.csv").is_file() or (run / "checkpoints").is_dir())
 
 
-def shipped_dataset(shipped: Path) -> str | None:
-    """The dataset root a shipped policy was trained on (its train_config.json), None if it does not say."""
-    cfg = shipped / "train_config.json"
-    return json.loads(cfg.read_text()).get("dataset", {}).get("root") if cfg.is_file() else None
+def shipped_on(shipped: Path, root: str) -> str | None:
+    """Why a shipped policy is not the one this dataset would make (None: it is): train-pt records the
+    dataset's content fingerprint beside the weights (``dataset.json``), so a dataset re-collected at
+    the same root is told apart."""
+    trained = read_training_data(shipped)
+    now = dataset_fingerprint(root)
+    if trained is None:
+        return f"{shipped} (trained before train-pt recorded its dataset's fingerprint)"
+    if trained.get("fingerprint") != now or now is None:
+        was = f"{trained.get('root')} at fingerprint {trained.get('fingerprint')}"
+        return f"{shipped} (trained on {was}, not {root} at {now})"
+    return None
 
 
 def ships(name: str, seed: int, args: argparse.Namespace) -> bool:
@@ -195,11 +204,11 @@ def plan(args: argparse.Namespace, extra: list[str]) -> dict[tuple[str, int], st
             run, shipped = Path(args.train_root) / run_name(name, seed), destination(name, args)
             busy = run.exists() and any(run.iterdir())
             if ships(name, seed, args) and (shipped / "model.safetensors").exists() and not args.overwrite:
-                trained_on = shipped_dataset(shipped)
-                if trained_on in (None, str(dataset(name, args)[1])):
+                why = shipped_on(shipped, dataset(name, args)[1])
+                if why is None:
                     todo[(name, seed)] = "skip"
                 else:  # e.g. the behaviour-cloning students, with the DAgger dataset asked for
-                    blocked.append(f"{shipped} (trained on {trained_on}, not {dataset(name, args)[1]})")
+                    blocked.append(why)
             elif busy and not args.overwrite:
                 if made_as_asked(run, name, seed, args, extra):  # finished: reused; killed: started again
                     todo[(name, seed)] = "reuse" if is_finished(run) else "train"

@@ -48,6 +48,7 @@ def shipped(tiny_dataset, tmp_path_factory):
 
 
 def test_shipped_folder_acts_as_the_run(shipped):
+    from orca_lerobot.data.fingerprint import dataset_fingerprint
     from orca_lerobot.policies.pt.configuration_pt import student_inputs
     from orca_lerobot.policies.pt.modeling_pt import PTPolicy
     from orca_lerobot.rollout.lerobot_policy import LeRobotBatchPolicy
@@ -56,6 +57,9 @@ def test_shipped_folder_acts_as_the_run(shipped):
     for f in ("config.json", "model.safetensors", "policy_preprocessor.json", "policy_postprocessor.json"):
         assert (out / f).is_file(), f
     assert (out / "train_config.json").is_file() and (out / "loss_curve.csv").is_file()
+    trained_on = json.loads((out / "dataset.json").read_text())  # recorded by train-pt when it trained
+    assert trained_on["repo_id"] == "local/tiny"
+    assert trained_on["fingerprint"] == dataset_fingerprint(trained_on["root"])
     assert (out / "loss_curve.png").stat().st_size > 0
     model = run / "checkpoints" / "last" / "pretrained_model"
     # the policy alone

@@ -141,21 +141,36 @@ def test_a_broken_variant_or_budget_file_is_named(tmp_path):
         variants.read_budget(budget)
 
 
+def _dataset(root, body: bytes):
+    (root / "data").mkdir(parents=True, exist_ok=True)
+    (root / "meta").mkdir(exist_ok=True)
+    (root / "data" / "file-000.parquet").write_bytes(body)
+    (root / "meta" / "info.json").write_text("{}")
+    return root
+
+
 def test_a_policy_shipped_from_another_dataset_is_not_silently_kept(tmp_path):
-    import json
+    from orca_lerobot.data.fingerprint import dataset_fingerprint, write_training_data
 
     mod = _script()
+    bc, agg = _dataset(tmp_path / "bc", b"A"), _dataset(tmp_path / "agg", b"B")
     shipped = tmp_path / "policies" / "pt_joint"
     shipped.mkdir(parents=True)
     (shipped / "model.safetensors").write_bytes(b"")
-    (shipped / "train_config.json").write_text(json.dumps({"dataset": {"root": "outputs/datasets/bc"}}))
     base = ["--names", "pt_joint", "--policies", str(tmp_path / "policies"), "--train-root", str(tmp_path / "t")]
-    args, extra = mod.parse([*base, "--dataset-root", "outputs/datasets/bc"])
-    assert mod.plan(args, extra) == {("pt_joint", 0): "skip"}
-    args, extra = mod.parse([*base, "--dataset-root", "outputs/distill/pt_joint/datasets/aggregate2"])
-    with pytest.raises(SystemExit, match="pt_joint .trained on outputs/datasets/bc, not outputs/distill"):
+    args, extra = mod.parse([*base, "--dataset-root", str(bc)])
+    with pytest.raises(SystemExit, match="pt_joint .trained before train-pt recorded"):  # weights of unknown data
         mod.plan(args, extra)
-    args, extra = mod.parse([*base, "--dataset-root", "outputs/distill/pt_joint/datasets/aggregate2", "--overwrite"])
+    write_training_data(shipped, "local/bc", bc, dataset_fingerprint(bc))
+    assert mod.plan(args, extra) == {("pt_joint", 0): "skip"}
+    args, extra = mod.parse([*base, "--dataset-root", str(agg)])
+    with pytest.raises(SystemExit, match=f"pt_joint .trained on {bc} at fingerprint [0-9a-f]+, not {agg}"):
+        mod.plan(args, extra)
+    _dataset(bc, b"A, collected again")  # the same root, other frames: not the data the weights saw
+    args, extra = mod.parse([*base, "--dataset-root", str(bc)])
+    with pytest.raises(SystemExit, match="pt_joint .trained on .* at fingerprint"):
+        mod.plan(args, extra)
+    args, extra = mod.parse([*base, "--dataset-root", str(agg), "--overwrite"])
     assert mod.plan(args, extra) == {("pt_joint", 0): "train"}
 
 

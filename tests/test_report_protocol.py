@@ -147,23 +147,28 @@ def test_a_record_is_found_by_name_after_its_weights_leave_the_tree(tmp_path):
 
 
 def test_a_record_names_the_dataset_and_seed_that_trained_the_student(tmp_path):
-    roots = []
-    for i, body in enumerate((b"frames A", b"frames B")):  # two datasets one byte apart
-        root = tmp_path / f"dataset{i}"
-        (root / "data" / "chunk-000").mkdir(parents=True)
-        (root / "meta").mkdir()
+    from orca_lerobot.data.fingerprint import dataset_fingerprint, write_training_data
+
+    root = tmp_path / "dataset"
+    (root / "data" / "chunk-000").mkdir(parents=True)
+    (root / "meta").mkdir()
+    (root / "meta" / "info.json").write_text("{}")
+    records, prints = [], []
+    for i, body in enumerate((b"frames A", b"frames B")):  # the root collected twice, one byte apart
         (root / "data" / "chunk-000" / "file-000.parquet").write_bytes(body)
-        (root / "meta" / "info.json").write_text("{}")
-        roots.append(root)
-    records = []
-    for i, root in enumerate(roots):
+        prints.append(dataset_fingerprint(root))
         folder = _fake_policy(tmp_path / f"run{i}", "pt_joint_w3")
         train_cfg = {"dataset": {"repo_id": "local/d", "root": str(root)}, "seed": 2}
         (folder / "train_config.json").write_text(json.dumps(train_cfg))
-        records.append(cache.store(folder, EvalProtocol(trials=4, seconds=2.0), {"per_trial": {}}, tmp_path / "evals"))
-    a, b = (r["training"] for r in records)
-    assert a["seed"] == 2 and a["dataset"] == "local/d" and a["dataset_root"] == str(roots[0])
-    assert a["dataset_fingerprint"] and a["dataset_fingerprint"] != b["dataset_fingerprint"]
+        write_training_data(folder, "local/d", root, prints[-1])  # as train-pt does, at training time
+        records.append(folder)
+    a, b = (cache.store(f, EvalProtocol(trials=4, seconds=2.0), {"per_trial": {}}, tmp_path / "evals") for f in records)
+    a, b = a["training"], b["training"]
+    assert a["seed"] == 2 and a["dataset"] == "local/d" and a["dataset_root"] == str(root)
+    # evaluated after the second collection, the first student still names the data it trained on
+    assert a["dataset_fingerprint"] == prints[0] != b["dataset_fingerprint"] == prints[1]
+    (records[0] / "dataset.json").unlink()  # weights trained before train-pt recorded it: not guessed
+    assert cache.training(records[0])["dataset_fingerprint"] is None
 
 
 def test_a_record_made_by_other_code_is_marked_stale(tmp_path, monkeypatch):

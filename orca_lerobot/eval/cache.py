@@ -18,6 +18,7 @@ import time
 from functools import cache
 from pathlib import Path
 
+from orca_lerobot.data.fingerprint import files_sha256, read_training_data
 from orca_lerobot.protocol import EvalProtocol
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -37,15 +38,6 @@ CODE = (
     "configs/eval/grid.yaml",
 )
 NOT_ON_THE_PATH = {"orca_lerobot/rollout/collect.py"}
-
-
-def files_sha256(base: Path, files: list[Path]) -> str:
-    """sha256 over each file's path (relative to ``base``) and bytes, in the given order, 16 hex digits."""
-    h = hashlib.sha256()
-    for p in files:
-        h.update(str(p.relative_to(base)).encode())
-        h.update(p.read_bytes())
-    return h.hexdigest()[:16]
 
 
 def fingerprint(policy_dir: str | Path) -> str:
@@ -148,23 +140,16 @@ def newest_current(hits: list[dict]) -> dict | None:
     return {**best, "stale": not current}
 
 
-@cache
-def dataset_fingerprint(root: str) -> str | None:
-    """sha256 of a LeRobot dataset's files (data/ and meta/), 16 hex digits; None if it is not here."""
-    base = Path(root) if Path(root).is_absolute() else ROOT / root
-    files = sorted(p for sub in ("data", "meta") for p in (base / sub).rglob("*") if p.is_file())
-    return files_sha256(base, files) if files else None
-
-
 def training(policy_dir: str | Path) -> dict | None:
-    """What trained the weights: a PT student's dataset (repo id, root, content fingerprint) and
-    seed from its ``train_config.json``; a PPO actor's simulation seed from its ``config.json``;
+    """What trained the weights: a PT student's dataset (repo id and root from its
+    ``train_config.json``, the content fingerprint train-pt recorded in ``dataset.json``: None for
+    weights trained before it did) and seed; a PPO actor's simulation seed from its ``config.json``;
     None for a folder that says neither (a pair of specialists)."""
     root = Path(policy_dir)
     if (root / "train_config.json").is_file():
         cfg = json.loads((root / "train_config.json").read_text())
         ds = cfg.get("dataset") or {}
-        fp = dataset_fingerprint(str(ds["root"])) if ds.get("root") else None
+        fp = (read_training_data(root) or {}).get("fingerprint")
         return {
             "dataset": ds.get("repo_id"),
             "dataset_root": ds.get("root"),

@@ -90,6 +90,13 @@ def load_reconstructing(path: Path):
 
 
 # ---------------------------------------------------------------------------------------------- the study over the grid
+def study_protocol(condition: str, envs: int, seconds: float, seed: int, speed: float):
+    """The cell of one condition of the study: ``envs`` rollouts of ``seconds`` (its records' key)."""
+    from orca_lerobot.protocol import EvalProtocol
+
+    return EvalProtocol(trials=envs, seconds=seconds, seed=seed, speed=speed, condition=condition)
+
+
 def find_condition(condition: str, protocol, models: list[str], cache_dir: str | Path) -> dict | None:
     """The committed record of one condition of the study, for a report whose students' weights are
     not here: same models (by their role), condition and cell; the current code's if there is one,
@@ -143,10 +150,9 @@ def run_condition(
 
     from orca_lerobot.eval import cache
     from orca_lerobot.eval.conditions import sim_config
-    from orca_lerobot.protocol import EvalProtocol
     from orca_lerobot.rollout.load import load_policy
 
-    protocol = EvalProtocol(trials=envs, seconds=seconds, seed=seed, speed=speed, condition=condition)
+    protocol = study_protocol(condition, envs, seconds, seed, speed)
     paths = {k: Path(v) for k, v in models.items()}
     drv = Path(driver) if driver else None
     key = study_key(paths, drv, protocol, {"plot_env": plot_env, "jump": REPLACE_JUMP_M})

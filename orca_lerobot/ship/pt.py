@@ -17,6 +17,7 @@ import math
 import shutil
 from pathlib import Path
 
+from orca_lerobot.data.fingerprint import read_training_data
 from orca_lerobot.protocol import PROTOCOL
 from orca_lerobot.rollout.load import check_finite_weights
 from orca_lerobot.ship.common import CUBES, eval_commands, eval_section, evaluate_cubes, summary_line
@@ -160,7 +161,8 @@ def train_command(train_cfg: dict) -> str:
     return "orca-lerobot train-pt " + " ".join(flags)
 
 
-def dataset_line(train_cfg: dict) -> str:
+def dataset_line(train_cfg: dict, trained_on: dict | None = None) -> str:
+    """The dataset, its size and (``trained_on``: train-pt's ``dataset.json``) the content fingerprint."""
     ds = train_cfg.get("dataset", {})
     root = ds.get("root")
     text = f"`{ds.get('repo_id')}` at `{root}`" if root else f"`{ds.get('repo_id')}` (Hugging Face cache)"
@@ -173,6 +175,8 @@ def dataset_line(train_cfg: dict) -> str:
         )
     if ds.get("episodes"):
         text += f"; {len(ds['episodes'])} of its episodes used"
+    if trained_on and trained_on.get("fingerprint"):
+        text += f"; content fingerprint `{trained_on['fingerprint']}` when it trained (`dataset.json`)"
     return text
 
 
@@ -268,7 +272,7 @@ def card(
         "",
         "## Training",
         "",
-        f"- Dataset: {dataset_line(train_cfg)}.",
+        f"- Dataset: {dataset_line(train_cfg, read_training_data(out))}.",
         f"- {budget}",
         f"- Final losses: {final_losses(rows)}.",
         "",

@@ -174,6 +174,7 @@ def train(cfg, torch_threads: int | None = None) -> Path:
     from torch.utils.tensorboard import SummaryWriter
 
     from orca_lerobot.data.fast_dataset import FastWindowDataset
+    from orca_lerobot.data.fingerprint import dataset_fingerprint, write_training_data
 
     cfg.validate()
     if torch_threads:
@@ -215,6 +216,7 @@ def train(cfg, torch_threads: int | None = None) -> Path:
     metrics = {k: AverageMeter(k, ":.3f") for k in ("loss", "grad_norm", "lr", "update_s", "dataloading_s")}
     tracker = MetricsTracker(cfg.batch_size, dataset.num_frames, dataset.num_episodes, metrics, accelerator=accelerator)
     tb, curve, writer = None, None, None
+    data_fp = dataset_fingerprint(cfg.dataset.root) if main_process and cfg.dataset.root else None
     if main_process:
         out.mkdir(parents=True, exist_ok=True)
         tb = SummaryWriter(str(out / "tensorboard"))
@@ -257,6 +259,7 @@ def train(cfg, torch_threads: int | None = None) -> Path:
             if main_process:
                 ckpt = get_step_checkpoint_dir(out, cfg.steps, step)
                 save_checkpoint(ckpt, step, cfg, accelerator.unwrap_model(policy), optimizer, scheduler, pre, post)
+                write_training_data(ckpt / PRETRAINED_MODEL_DIR, cfg.dataset.repo_id, cfg.dataset.root, data_fp)
                 update_last_checkpoint(ckpt)
             accelerator.wait_for_everyone()
     if main_process:

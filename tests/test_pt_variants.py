@@ -61,7 +61,7 @@ def test_report_names_come_from_the_files():
                                   "reconstruction": True}) == "pt_motor_w3"  # fmt: skip
 
 
-def test_train_students_builds_every_command_from_the_variant_files(capsys):
+def test_train_students_builds_every_command_from_the_variant_files(capsys, tmp_path):
     mod = _script()
     args, extra = mod.parse(["--seeds", "0", "1", "2", "--train-root", "outputs/train", "--policy.dim_model=64"])
     budget = variants.read_budget(variants.CPU_BUDGET)
@@ -78,6 +78,8 @@ def test_train_students_builds_every_command_from_the_variant_files(capsys):
         assert cfg.policy.optimizer_lr == budget["policy.optimizer_lr"] and cfg.seed == seed
         assert cfg.output_dir == Path(f"outputs/train/{name}_s{seed}") and cfg.policy.dim_model == 64
     # the dry run: 33 train-pt commands, seed 0 of pt_joint and pt_motor shipped, nothing trained
+    # (into an empty train root: this checkout's own runs are not the test's)
+    args, extra = mod.parse(["--seeds", "0", "1", "2", "--train-root", str(tmp_path), "--policy.dim_model=64"])
     todo = mod.plan(args, extra)
     assert len(todo) == 33
     capsys.readouterr()
@@ -150,14 +152,23 @@ def _dataset(root, body: bytes):
 
 
 def test_a_policy_shipped_from_another_dataset_is_not_silently_kept(tmp_path):
+    import json
+
     from orca_lerobot.data.fingerprint import dataset_fingerprint, write_training_data
 
     mod = _script()
-    bc, agg = _dataset(tmp_path / "bc", b"A"), _dataset(tmp_path / "agg", b"B")
     shipped = tmp_path / "policies" / "pt_joint"
     shipped.mkdir(parents=True)
     (shipped / "model.safetensors").write_bytes(b"")
+    (shipped / "train_config.json").write_text(json.dumps({"dataset": {"root": str(tmp_path / "bc")}}))
     base = ["--names", "pt_joint", "--policies", str(tmp_path / "policies"), "--train-root", str(tmp_path / "t")]
+    # no dataset here (a fresh clone): only the roots can be compared
+    args, extra = mod.parse([*base, "--dataset-root", str(tmp_path / "bc")])
+    assert mod.plan(args, extra) == {("pt_joint", 0): "skip"}
+    args, extra = mod.parse([*base, "--dataset-root", str(tmp_path / "agg")])
+    with pytest.raises(SystemExit, match=f"pt_joint .trained on {tmp_path / 'bc'}, not {tmp_path / 'agg'}"):
+        mod.plan(args, extra)
+    bc, agg = _dataset(tmp_path / "bc", b"A"), _dataset(tmp_path / "agg", b"B")
     args, extra = mod.parse([*base, "--dataset-root", str(bc)])
     with pytest.raises(SystemExit, match="pt_joint .trained before train-pt recorded"):  # weights of unknown data
         mod.plan(args, extra)

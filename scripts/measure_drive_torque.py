@@ -84,7 +84,7 @@ def main() -> None:
     p = gait_parser(__doc__, seconds=15.0)
     a = p.parse_args()
     torch.set_num_threads(1)
-    rows = [measure(a.policy, a.trials, a.seconds, a.seed, a.cube, s) for s in a.speeds]
+    rows = [measure(a.policy, a.trials, a.seconds, a.seed, c, s) for c in a.cube for s in a.speeds]
     for r in rows:
         print(f"{r['policy']} {r['speed']:+.1f} rad/s, {r['cube_mm']:g} mm, {r['frames']} frames:")
         for n, t in r["torque_along_command_mNm"].items():

@@ -1,7 +1,7 @@
 """Interpenetration over a policy's gait: the share of frames in which two hand links that a real
 hand keeps apart overlap by more than a threshold (default 2 mm), and the deepest overlap.
 
-    python scripts/measure_interpenetration.py --policy policies/teacher --cubes 45 55 65 --trials 16 \
+    python scripts/measure_interpenetration.py --policy policies/teacher --cube 45 55 65 --trials 16 \
         --json reports/interpenetration.json
 
 Deterministic actions in the training world (DR on), the commands and cube of the evaluation
@@ -57,12 +57,10 @@ def measure(policy_dir: str, trials: int, seconds: float, seed: int, cube: float
 def main() -> None:
     p = gait_parser(__doc__, seconds=20.0)
     p.add_argument("--no-hand-contacts", action="store_true")
-    p.add_argument("--cubes", type=float, nargs="+", help="several cube sizes (mm), one after another; default: --cube")
     a = p.parse_args()
     torch.set_num_threads(1)
     contacts = not a.no_hand_contacts
-    cubes = a.cubes or [a.cube]
-    rows = [measure(a.policy, a.trials, a.seconds, a.seed, c, s, contacts) for c in cubes for s in a.speeds]
+    rows = [measure(a.policy, a.trials, a.seconds, a.seed, c, s, contacts) for c in a.cube for s in a.speeds]
     for r in rows:
         print(
             f"{r['policy']} {r['speed']:+.1f} rad/s, {r['cube_mm']:g} mm: {r['frames_over_2mm_pct']}% of "

@@ -173,23 +173,23 @@ def is_train_pt_run(run: Path) -> bool:
     return run.is_dir() and ((run / "loss_curve.csv").is_file() or (run / "checkpoints").is_dir())
 
 
+def shipped_dataset(shipped: Path) -> str | None:
+    """The dataset root a shipped policy was trained on (its train_config.json), None if it does not say."""
+    cfg = shipped / "train_config.json"
+    return json.loads(cfg.read_text()).get("dataset", {}).get("root") if cfg.is_file() else None
+
+
 def shipped_on(shipped: Path, root: str) -> str | None:
     """Why a shipped policy is not the one this dataset would make (None: it is). train-pt records the
     dataset's content fingerprint beside the weights (``dataset.json``), so a dataset re-collected at
     the same root is told apart; with no dataset at ``root`` only the root can be compared."""
-    trained = read_training_data(shipped)
-    now = dataset_fingerprint(root)
+    was, trained, now = shipped_dataset(shipped), read_training_data(shipped), dataset_fingerprint(root)
     if now is None:
-        cfg = shipped / "train_config.json"
-        was = (trained or {}).get("root") or (
-            json.loads(cfg.read_text()).get("dataset", {}).get("root") if cfg.is_file() else None
-        )
         return None if was in (None, str(root)) else f"{shipped} (trained on {was}, not {root})"
     if trained is None:
         return f"{shipped} (trained before train-pt recorded its dataset's fingerprint)"
     if trained.get("fingerprint") != now:
-        was = f"{trained.get('root')} at fingerprint {trained.get('fingerprint')}"
-        return f"{shipped} (trained on {was}, not {root} at {now})"
+        return f"{shipped} (trained on {was} at fingerprint {trained.get('fingerprint')}, not {root} at {now})"
     return None
 
 

@@ -186,16 +186,31 @@ class Policy:
     origin: str  # where its weights are: a folder, "records only", or "throwaway (quick mode)"
 
 
-def find_policies(args: argparse.Namespace) -> dict[str, Policy]:
+def extra_seed(path: Path, name: str) -> int | None:
+    """k of ``<name>_s<k>`` for k >= 1 (seed 0 is the name itself), else None."""
+    m = re.fullmatch(rf"{re.escape(name)}_s(\d+)", path.name)
+    return int(m.group(1)) if m and int(m.group(1)) > 0 else None
+
+
+def find_policies(args: argparse.Namespace, cache_dir: Path) -> dict[str, Policy]:
+    """Every report name with its training seeds: seed 0 from the shipped or rebuilt folder, seeds
+    k >= 1 from ``<train-root>/<name>_s<k>`` (finished runs only) or, where no such folder is here (a
+    fresh clone), from their committed records ``<cache>/<name>_s<k>/``, so the report regenerates
+    with the same seeds without retraining."""
     out = {}
     for name in tables.POLICY_SPECS:
         main = tables.resolve_policy(Path(args.policies) / name) or tables.resolve_policy(Path(args.students) / name)
         seeds: list[tuple[str, str | None]] = [(name, str(main) if main else None)]
-        for run in sorted(Path(args.train_root).glob(f"{name}_s*")):
-            m = re.fullmatch(rf"{re.escape(name)}_s(\d+)", run.name)
-            folder = tables.resolve_policy(run) if m and int(m.group(1)) > 0 else None
+        runs = {p.name: p for p in sorted(Path(args.train_root).glob(f"{name}_s*")) if extra_seed(p, name)}
+        for run in runs.values():
+            folder = tables.resolve_policy(run)
             if folder is not None:
                 seeds.append((run.name, str(folder)))
+            elif (run / "checkpoints").is_dir():
+                print(f"make_report: {run} left out: its training did not finish (train it again to count it)")
+        records = [p for p in sorted(cache_dir.glob(f"{name}_s*")) if p.is_dir() and extra_seed(p, name)]
+        seeds += [(p.name, None) for p in records if p.name not in runs]
+        seeds[1:] = sorted(seeds[1:], key=lambda s: extra_seed(Path(s[0]), name))
         out[name] = Policy(name, seeds, str(main) if main else "records only")
     return out
 
@@ -587,7 +602,7 @@ def main(argv: list[str] | None = None) -> Path:
     args.cache_dir = cache_dir
     parts_t: dict[str, float] = {}
     with tempfile.TemporaryDirectory(prefix="orca_report_") as tmp:
-        policies = find_policies(args)
+        policies = find_policies(args, cache_dir)
         made: list[str] = []
         if args.mode == "quick":
             t = time.perf_counter()

@@ -71,6 +71,55 @@ def _make_report():
     return module
 
 
+def _train_pt_run(run: Path, step: int, steps: int = 1500) -> Path:
+    """The folder layout train-pt (lerobot-train) leaves, its last checkpoint at ``step`` of ``steps``."""
+    ckpt = run / "checkpoints" / f"{step:06d}"
+    (ckpt / "pretrained_model").mkdir(parents=True)
+    (ckpt / "pretrained_model" / "config.json").write_text(json.dumps({"type": "pt"}))
+    (ckpt / "pretrained_model" / "train_config.json").write_text(json.dumps({"steps": steps}))
+    (ckpt / "training_state").mkdir()
+    (ckpt / "training_state" / "training_step.json").write_text(json.dumps({"step": step}))
+    (run / "checkpoints" / "last").symlink_to(ckpt.name)
+    return run
+
+
+def test_a_killed_training_is_not_a_seed_of_the_report(tmp_path, capsys):
+    """A run killed at step 500 still has a loadable checkpoints/last; the report must not average it
+    in as a trained seed (nor any table take it as the variant)."""
+    root = tmp_path / "train"
+    done = _train_pt_run(root / "pt_motor_s1", 1500)
+    killed = _train_pt_run(root / "pt_motor_s2", 500)
+    assert tables.resolve_policy(done) == done / "checkpoints" / "last" / "pretrained_model"
+    assert tables.resolve_policy(killed) is None
+    assert tables.resolve_policy(killed / "checkpoints" / "000500" / "pretrained_model") is not None  # named: yes
+    empty = str(tmp_path / "none")
+    args = _make_report().parse(["--policies", empty, "--students", empty, "--train-root", str(root)])
+    seeds = _make_report().find_policies(args, tmp_path / "evals")["pt_motor"].seeds
+    assert [name for name, _ in seeds] == ["pt_motor", "pt_motor_s1"]
+    assert f"{killed} left out: its training did not finish" in capsys.readouterr().out
+
+
+def test_a_fresh_clone_reports_the_extra_seeds_from_their_committed_records(tmp_path):
+    """Seeds k >= 1 whose weights are not here (out of git) come from reports/evals/<name>_s<k>/, as
+    seed 0 of an ablation does; a run folder here takes precedence over its records."""
+    evals, root = tmp_path / "evals", tmp_path / "train"
+    for rec in ("pt_joint_s1", "pt_joint_s2", "pt_joint_s10", "pt_joint_w1_s1", "pt_joint_sx"):
+        (evals / rec).mkdir(parents=True)
+    _train_pt_run(root / "pt_joint_s2", 1500)
+    empty = str(tmp_path / "none")
+    mr = _make_report()
+    args = mr.parse(["--policies", empty, "--students", empty, "--train-root", str(root)])
+    seeds = mr.find_policies(args, evals)
+    assert seeds["pt_joint"].seeds == [
+        ("pt_joint", None),
+        ("pt_joint_s1", None),
+        ("pt_joint_s2", str(root / "pt_joint_s2" / "checkpoints" / "last" / "pretrained_model")),
+        ("pt_joint_s10", None),
+    ]
+    assert [n for n, _ in seeds["pt_joint_w1"].seeds] == ["pt_joint_w1", "pt_joint_w1_s1"]
+    assert [n for n, _ in mr.find_policies(args, tmp_path / "absent")["pt_joint"].seeds] == ["pt_joint", "pt_joint_s2"]
+
+
 def test_quick_report_end_to_end(tmp_path, capsys):
     out = tmp_path / "report"
     empty = str(tmp_path / "none")

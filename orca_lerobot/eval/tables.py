@@ -22,7 +22,7 @@ from tqdm import tqdm
 from orca_lerobot.eval import paper
 from orca_lerobot.protocol import PROTOCOL
 from orca_lerobot.rollout.trials import run_trials, trial_sim_config
-from orca_lerobot.student.train import last_pretrained
+from orca_lerobot.student.train import is_finished, last_pretrained
 
 
 def _pt_specs() -> dict[str, dict]:
@@ -83,14 +83,17 @@ def pt_train_flags(name: str) -> list[str]:
 
 
 def resolve_policy(path: str | Path | None) -> Path | None:
-    """The policy folder at ``path``: itself, or the ``pretrained_model`` a train-pt run leaves; None if absent."""
+    """The policy folder at ``path``: itself, or the ``pretrained_model`` a finished train-pt run leaves;
+    None if absent. A killed run's ``checkpoints/last`` loads too, but it is not the student its
+    config names, so it does not count as one (its own checkpoint folder can still be named)."""
     if path is None:
         return None
     path = Path(path)
-    for candidate in (path, path / "pretrained_model", last_pretrained(path)):
+    for candidate in (path, path / "pretrained_model"):
         if (candidate / "config.json").is_file():
             return candidate
-    return None
+    last = last_pretrained(path)
+    return last if (last / "config.json").is_file() and is_finished(path) else None
 
 
 def policy_folders(root: str | Path, names: Sequence[str] | None = None) -> dict[str, Path]:

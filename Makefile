@@ -40,11 +40,12 @@ report: setup
 report-quick: setup
 	$(PY) scripts/make_report.py --mode quick
 
-# Every PT student of the report (train-pt, CPU budget) with its card: pt_joint and pt_motor to
-# policies/<name>, the ablations to outputs/students/<name> (out of git; the report reads their
-# committed records under reports/evals/<name>/ when the weights are not here).
+# Every PT student of the report (train-pt, CPU budget) at training seeds 0-2: seed 0 with its card,
+# pt_joint and pt_motor to policies/<name>, the ablations to outputs/students/<name>; seeds 1-2 in
+# outputs/train/<name>_s<k> (all out of git but policies/; the report reads their committed records
+# under reports/evals/<name>[_s<k>]/ when the weights are not here). Finished runs are reused.
 students: setup
-	$(PY) scripts/train_students.py --dataset-root outputs/datasets/orca_teacher_55mm --repo-id local/orca_teacher_55mm
+	$(PY) scripts/train_students.py --dataset-root outputs/datasets/orca_teacher_55mm --repo-id local/orca_teacher_55mm --seeds 0 1 2
 
 # The whole distillation (issue 14): the DAgger rounds of configs/distill/pt_joint.yaml (each
 # round's student at seeds 0-2), every other PT variant over training seeds 0-2 on the final

@@ -7,7 +7,8 @@ grid (``configs/eval/grid.yaml``) for the Table I policies (teacher, Proprio-PPO
 PT-Joint) in the training world and three cubes in the proxy; for the ablations only the cells their
 claims need. Policies come from ``policies/<name>``, then ``outputs/students/<name>`` (where ``make
 students`` rebuilds the ablations); a name with neither is read from its committed records under
-``reports/evals/<name>/``. Extra training seeds (``outputs/train/<name>_s<k>``, k >= 1) widen the
+``reports/evals/<name>/``. Extra training seeds (``outputs/train/<name>_s<k>``, k >= 1, finished
+runs only; on a clone without them, their records ``reports/evals/<name>_s<k>/``) widen the
 intervals (a hierarchical bootstrap over seeds, then trials).
 
 Every cell goes through the evaluation cache, so a rerun evaluates only what changed; the cells

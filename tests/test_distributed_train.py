@@ -157,7 +157,7 @@ def test_lerobot_train_two_processes_follow_the_one_process_curve(tiny_dataset, 
     script = [str(BIN / "lerobot-train"), *extra]
     two = Launch([*script, *_args(root, tmp_path / "two", 4)], 2, tmp_path / "two.log")
     one = Launch([*script, *_args(root, tmp_path / "one", 8)], 1, tmp_path / "one.log")
-    two, one = losses(two.wait("End of training")), losses(one.wait("End of training"))
+    two, one = losses(two.wait("End of training")), losses(one.wait())  # only torchrun's teardown hung
     assert len(one) == len(two) == STEPS, (one, two)
     assert max(abs(a - b) for a, b in zip(one, two, strict=True)) <= LEROBOT_TOL, (one, two)
     assert len(set(one)) > 1

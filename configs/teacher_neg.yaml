@@ -55,6 +55,20 @@
 # goes 15 or 30 deg further, the joint's range and clamp widened to match; 55 mm, -1.5 rad/s, 32 x 60 s,
 # seeds 12345+) turned the cube at 4.93 and 3.76 RPM with 9.8 and 11.7 drops per trial, against 5.03 and
 # 2.4 as it was (a throwaway patch of the joint table; a gait trained with more range is untested).
+# The lever found 2026-12-21 (not in the model yet): the palm's friction. With the palm's and the
+# tower's geoms at friction 0.2 (x the hand's randomized 0.8-2.0) and a priority over the cube, so
+# that their contacts with the cube take that value instead of the hand-cube average (a throwaway
+# patch of sim/model.py; everything else this config, side by side on the 2 cores), -z from scratch
+# reached 14.7 and 11.9 RPM on the 20-s curve at 13 min and 14.1 and 16.1 at 32.5 min, drops per
+# 20-s evaluation falling to 0.5 and 0.9 (seeds 8000, 9000; these seeds with the hand's friction on
+# the palm: 6.0 and 6.9 at 12 min, 5.8 and 6.3 at 30.5 min). Under the protocol (32 x 60 s, seeds
+# 12345+, -1.5 rad/s) after 35 and 33 min, the curriculum half ramped in: 55 mm 12.31 [10.29, 14.34]
+# and 10.04 [7.34, 12.64] RPM with 13.3 and 8.8 drops per trial, 45 mm 5.69 and 3.53, 65 mm 6.06 and
+# 6.03 (the shipped -z: 4.81, 3.04, 2.55). The shipped +z specialist in that world: 11.14 RPM at 55 mm
+# with 3.2 drops (14.76 and 0.25 in its own), so +z leans on the palm's drag. The cube's drag on the palm,
+# not the policy, caps the -z gait. Whether the real palm is that slippery is to be measured on the
+# hand (tilt the palm until the cube slides: mu = tan of the angle) before the model takes it; then
+# both specialists are retrained in it.
 actor: teacher
 run_dir: runs/teacher_neg
 sim:

@@ -65,8 +65,11 @@
 # 12345+, -1.5 rad/s) after 35 and 33 min, the curriculum half ramped in: 55 mm 12.31 [10.29, 14.34]
 # and 10.04 [7.34, 12.64] RPM with 13.3 and 8.8 drops per trial, 45 mm 5.69 and 3.53, 65 mm 6.06 and
 # 6.03 (the shipped -z: 4.81, 3.04, 2.55). The shipped +z specialist in that world: 11.14 RPM at 55 mm
-# with 3.2 drops (14.76 and 0.25 in its own), so +z leans on the palm's drag. The cube's drag on the palm,
-# not the policy, caps the -z gait. Whether the real palm is that slippery is to be measured on the
+# with 3.2 drops (14.76 and 0.25 in its own), so +z leans on the palm's drag. Resumed to 49 and 47.5 min
+# (curriculum at about 78%): 6.57 [5.02, 8.17] and 9.49 [6.88, 12.11] RPM at 55 mm, 3.7 and 7.6 drops;
+# seed 8000 traded turning for holding as the holding terms ramped in (curve 13.4 -> 4.4 RPM over
+# 36-47 min, return up), seed 9000 kept 12-15 on the curve. So the palm's drag caps the -z gait, and
+# at full weights the holding terms may still outweigh turning. Whether the real palm is that slippery is to be measured on the
 # hand (tilt the palm until the cube slides: mu = tan of the angle) before the model takes it; then
 # both specialists are retrained in it.
 actor: teacher

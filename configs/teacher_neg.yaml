@@ -69,9 +69,9 @@
 # (curriculum at about 78%): 6.57 [5.02, 8.17] and 9.49 [6.88, 12.11] RPM at 55 mm, 3.7 and 7.6 drops;
 # seed 8000 traded turning for holding as the holding terms ramped in (curve 13.4 -> 4.4 RPM over
 # 36-47 min, return up), seed 9000 kept 12-15 on the curve. So the palm's drag caps the -z gait, and
-# at full weights the holding terms may still outweigh turning. Whether the real palm is that slippery is to be measured on the
-# hand (tilt the palm until the cube slides: mu = tan of the angle) before the model takes it; then
-# both specialists are retrained in it.
+# at full weights the holding terms may still outweigh turning. Whether the real palm is that
+# slippery is to be measured on the hand (tilt the palm until the cube slides: mu = tan of the
+# angle) before the model takes it; then both specialists are retrained in it.
 actor: teacher
 run_dir: runs/teacher_neg
 sim:

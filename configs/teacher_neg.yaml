@@ -69,9 +69,20 @@
 # (curriculum at about 78%): 6.57 [5.02, 8.17] and 9.49 [6.88, 12.11] RPM at 55 mm, 3.7 and 7.6 drops;
 # seed 8000 traded turning for holding as the holding terms ramped in (curve 13.4 -> 4.4 RPM over
 # 36-47 min, return up), seed 9000 kept 12-15 on the curve. So the palm's drag caps the -z gait, and
-# at full weights the holding terms may still outweigh turning. Whether the real palm is that
-# slippery is to be measured on the hand (tilt the palm until the cube slides: mu = tan of the
-# angle) before the model takes it; then both specialists are retrained in it.
+# at full weights the holding terms may still outweigh turning. Carried into the model's world by
+# a training curriculum it was not (teacher/palm_friction.py, 2026-12-21): seed 9000's run above,
+# resumed at 47.6 min with --palm_friction.friction=0.2 --palm_friction.ramp_start=850
+# --palm_friction.ramp_end=1350 (the palm's contact ramped linearly to the model's; the curve's
+# evaluations run in the model's world): -z 4.8-4.9 RPM on the curve at iteration 800, before the
+# ramp (13.1 on the slippery palm), 4.5-5.1 over the ramp, 4.4-5.4 with 0.0 drops over the 244
+# iterations after it (to 102.6 min). Under the protocol (55 mm, -1.5 rad/s, 32 x 60 s, seeds
+# 12345+): 3.69 [2.89, 4.57] RPM, 3.6 drops per trial, against the shipped -z's 4.81 on the same
+# seeds (paired Wilcoxon p = 0.004, d_z = -0.48). A second copy ramping over 1000-1250 read
+# 4.6-5.2 through iteration 1000 and was stopped. So the slippery-palm gait does not survive the
+# model's palm; the model keeps its friction (every hand geom 1.0 x 0.8-2.0, as orca_sim and
+# orcahand_description; the newer ORCA hands carry a skin on the palm as on the fingers, which
+# speaks against a slippery one) until the real palm's friction is measured (tilt it until the
+# cube slides: mu = tan of the angle).
 actor: teacher
 run_dir: runs/teacher_neg
 sim:

@@ -308,3 +308,23 @@ def test_a_run_from_a_shipped_actor_goes_on_with_its_clock_and_curve(tmp_path):
     # iteration 2 is the warm-up's (counted from the shipped iterations, not from 0): the actor held
     got, start = load_file(run / "policy" / "model.safetensors"), load_file(shipped / "model.safetensors")
     assert all(torch.equal(got[k], v) for k, v in start.items())
+
+
+def test_the_palm_friction_curriculum_follows_the_runs_iteration(tmp_path):
+    """--palm_friction.*: each learning iteration moves the palm's contact along the ramp, from the
+    slippery start to the model's (the cube geom's) value at its end."""
+    ramp = ["--palm_friction.friction=0.2", "--palm_friction.ramp_start=0", "--palm_friction.ramp_end=2"]
+    runner = tiny_runner(tmp_path / "run", *ramp)
+    sim, palm = runner.env.sim, runner.palm
+    cube = sim.model.geom("cube").id
+
+    def start() -> np.ndarray:
+        return 0.2 * sim.randomizer.params["hand_friction_scale"]  # each env's current draw
+
+    assert np.allclose(palm.contact_friction(), start())
+    runner.learn(num_learning_iterations=1)  # the hook after iteration 0 sets iteration 1: half way
+    model = sim.randomizer.fields["geom_friction"][:, cube, 0]
+    assert np.allclose(palm.contact_friction(), 0.5 * (start() + model))
+    runner.set_progress(2)
+    assert np.allclose(palm.contact_friction(), model)
+    assert tiny_runner(tmp_path / "off").palm is None  # off by default

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from orca_lerobot import hand
 from orca_lerobot.sim.batch import SimConfig
 from orca_lerobot.sim.task import REWARD_TERMS, CurriculumConfig, RewardConfig
+from orca_lerobot.teacher.palm_friction import PalmFrictionConfig
 
 
 @dataclass
@@ -85,6 +86,11 @@ class TrainConfig:
     # 0.02-0.05 RPM over 11 min. No shipped config uses it.
     lock_joints: list[str] = field(default_factory=list)
     lock_iterations: int | None = None
+    # A slippery palm early in training, ramped to the model's friction (teacher/palm_friction.py;
+    # training only: the evaluation's world is the model's). Measured on -z (seed 9000, 0.2 ramped
+    # over iterations 850-1350): the slippery palm's 13 RPM gait fell to 4.4-5.4 RPM on the curve once
+    # in the model's world, 3.69 under the protocol (configs/teacher_neg.yaml). Off by default.
+    palm_friction: PalmFrictionConfig = field(default_factory=PalmFrictionConfig)
     torch_threads: int = 1
     quiet: bool = True  # one progress line per iteration instead of rsl_rl's block
 

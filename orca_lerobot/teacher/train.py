@@ -37,6 +37,7 @@ from orca_lerobot.teacher.checkpoint import CHECKPOINT, find_checkpoint, load_ch
 from orca_lerobot.teacher.config import TrainConfig, reward_of
 from orca_lerobot.teacher.critic_obs import PHYSICS_GROUP, PhysicsCriticVecEnv
 from orca_lerobot.teacher.joint_lock import LockedActionMap
+from orca_lerobot.teacher.palm_friction import PalmFrictionCurriculum
 
 CURVE = "learning_curve.csv"
 CURVE_FIELDS = (
@@ -172,6 +173,8 @@ class TeacherRunner(OnPolicyRunner):
         self.last_save = time.time()
         self.last_eval: dict | None = None
         self.env_only_steps_per_s = float("nan")
+        palm = cfg.palm_friction
+        self.palm = PalmFrictionCurriculum(palm, env.sim) if palm.friction is not None else None
         self.set_progress(self.current_learning_iteration)
         self.frozen_actor: dict[str, torch.Tensor] | None = None  # critic warm-up (freeze_actor)
         self.frozen_until = -1
@@ -187,6 +190,8 @@ class TeacherRunner(OnPolicyRunner):
         """Training stands at iteration ``it``: the task's curriculum, and the joint lock, which holds
         before iteration ``lock_iterations`` (None: always)."""
         self.env.sim.set_progress(it)
+        if self.palm is not None:
+            self.palm.set_progress(it)
         lock, until = self.env.action_map, self.train_cfg.lock_iterations
         if isinstance(lock, LockedActionMap) and lock.active and until is not None and it >= until:
             lock.active = False
@@ -206,6 +211,8 @@ class TeacherRunner(OnPolicyRunner):
                 self.frozen_actor = None
         self.set_progress(it + 1)
         self.logger.writer.add_scalar("Curriculum/ramp_scale", cfg.sim.task.curriculum.ramp(it + 1), it)
+        if self.palm is not None:
+            self.logger.writer.add_scalar("Curriculum/palm_friction", float(self.palm.contact_friction().mean()), it)
         steps = cfg.ppo.num_steps_per_env * self.env.num_envs
         ret = float(np.mean(self.logger.rewbuffer)) if len(self.logger.rewbuffer) else float("nan")
         row = {

@@ -187,8 +187,8 @@ class TeacherRunner(OnPolicyRunner):
         print(f"critic warm-up: the actor is held until iteration {until}", flush=True)
 
     def set_progress(self, it: int) -> None:
-        """Training stands at iteration ``it``: the task's curriculum, and the joint lock, which holds
-        before iteration ``lock_iterations`` (None: always)."""
+        """Training stands at iteration ``it``: the task's curriculum, the palm's friction (if its
+        curriculum is on), and the joint lock, which holds before ``lock_iterations`` (None: always)."""
         self.env.sim.set_progress(it)
         if self.palm is not None:
             self.palm.set_progress(it)

@@ -29,6 +29,7 @@ demo: setup
 bench: setup
 	$(PY) scripts/bench_sim.py --out reports/bench_sim.json
 	$(PY) scripts/bench_pt.py --out reports/bench_pt.json
+	$(PY) scripts/bench_ppo.py --out reports/bench_ppo.json
 
 # The paper's tables at the protocol (32 x 60 s per cell, 95% intervals), the claims as tests, the
 # robustness grid, the proxy, the reconstruction and tracking studies: reports/README.md. Cells run on

@@ -328,3 +328,14 @@ def test_the_palm_friction_curriculum_follows_the_runs_iteration(tmp_path):
     runner.set_progress(2)
     assert np.allclose(palm.contact_friction(), model)
     assert tiny_runner(tmp_path / "off").palm is None  # off by default
+
+
+def test_the_update_runs_in_bf16_autocast_unless_turned_off(tmp_path):
+    """--ppo.use_mixed_precision reaches rsl_rl's PPO (on by default: the update's share of wall
+    time is what the teacher issue bounds), and a bf16 update leaves the weights fp32 and finite."""
+    runner = tiny_runner(tmp_path / "amp")
+    assert runner.alg.use_mixed_precision
+    runner.learn(num_learning_iterations=2)
+    weights = list(runner.alg.actor.parameters()) + list(runner.alg.critic.parameters())
+    assert all(w.dtype == torch.float32 and torch.isfinite(w).all() for w in weights)
+    assert not tiny_runner(tmp_path / "fp32", "--ppo.use_mixed_precision=false").alg.use_mixed_precision

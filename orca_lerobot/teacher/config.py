@@ -22,7 +22,7 @@ class PPOConfig:
     # one core steps about 5k env steps/s, so an iteration stays near one second.
     num_steps_per_env: int = 24
     # rsl_rl default 5. Learning costs epochs x samples x network size on a CPU, whatever the
-    # mini-batch count: 3 epochs keep it <= 40% of wall time beside one core of stepping.
+    # mini-batch count: 3 epochs (and bf16, use_mixed_precision) keep it <= 40% of wall time.
     num_learning_epochs: int = 3
     num_mini_batches: int = 4
     # paper: 1e-4 fixed. With 30x fewer samples per iteration, the adaptive KL schedule starting
@@ -40,10 +40,16 @@ class PPOConfig:
     actor_hidden_dims: list[int] = field(default_factory=lambda: [512, 512, 256, 128])  # the paper's
     critic_hidden_dims: list[int] = field(default_factory=lambda: [256, 256, 128])  # free to choose: cheaper
     # The critic also reads each env's randomized physics (teacher/critic_obs.py); the actor does not.
-    # Measured on -z from scratch (configs/teacher_neg.yaml, seeds 8000 and 9000, 25 min each): 5.4
+    # Measured on -z from scratch (reports/teacher_neg_experiments.md, seeds 8000 and 9000, 25 min each): 5.4
     # and 5.2 RPM on the curve, against 5.3 and 6.1 with the task's critic alone, so it stays off.
     critic_physics: bool = False
     activation: str = "elu"
+    # rsl_rl's bf16 autocast of the update's forward passes and losses (its PPO use_mixed_precision;
+    # weights, optimizer and rollouts stay fp32). Measured here (scripts/bench_ppo.py, one core, 256
+    # envs): the update takes 0.42x the time, an iteration 0.72x, learning 28.5% of wall time
+    # against 48.5% in fp32; -z from scratch at seeds 8000 and 9000 learned as in fp32 (7.6 and 6.7
+    # RPM on the curve at iteration 400, reached at 19 min instead of 24.5; reports/teacher_neg_experiments.md).
+    use_mixed_precision: bool = True
 
 
 @dataclass
@@ -82,14 +88,14 @@ class TrainConfig:
     # Joints held at the task's home pose (teacher/joint_lock.py) until iteration lock_iterations
     # (None: the whole run), e.g. --lock_joints='[thumb_abd,thumb_mcp,thumb_pip,thumb_dip]'.
     # Measured on -z from scratch (seed 8000), the thumb held: 0.06-0.14 RPM over 16 min, against
-    # 8.2 at 2 min without the lock (configs/teacher_neg.yaml); the thumb's abduction alone held,
+    # 8.2 at 2 min without the lock (reports/teacher_neg_experiments.md); the thumb's abduction alone held,
     # 0.02-0.05 RPM over 11 min. No shipped config uses it.
     lock_joints: list[str] = field(default_factory=list)
     lock_iterations: int | None = None
     # A slippery palm early in training, ramped to the model's friction (teacher/palm_friction.py;
     # training only: the evaluation's world is the model's). Measured on -z (seed 9000, 0.2 ramped
     # over iterations 850-1350): the slippery palm's 13 RPM gait fell to 4.4-5.4 RPM on the curve once
-    # in the model's world, 3.69 under the protocol (configs/teacher_neg.yaml). Off by default.
+    # in the model's world, 3.69 under the protocol (reports/teacher_neg_experiments.md). Off by default.
     palm_friction: PalmFrictionConfig = field(default_factory=PalmFrictionConfig)
     torch_threads: int = 1
     quiet: bool = True  # one progress line per iteration instead of rsl_rl's block

@@ -4,14 +4,14 @@ at the model's friction.
 Why: the -z gait drives the cube with the thumb alone, and the cube's friction on the palm (its
 heel, the tower's box) takes that torque back (scripts/measure_drive_torque.py). With the palm's
 contact at 0.2 (x the hand's randomized scale) PPO found a -z gait at 12-16 RPM on the learning
-curve within 13-33 min, where the model's palm held every run at 4-7 RPM (configs/teacher_neg.yaml).
-Whether the real palm is that slippery is unmeasured, so the model keeps its friction and the
-evaluation its model: the slippery palm is a scaffold of training only. Over the ramp's iterations
-the palm's contact friction moves linearly to exactly the value the model gives it (the cube
-geom's, the average of the two materials), so from the ramp's end on the run trains in the
-evaluation's world. The learning curve's evaluations always run in that world (their own sims).
-Measured: the gait did not survive the ramp (configs/teacher_neg.yaml); the option stays for
-the experiment's rerun, as ``lock_joints`` does.
+curve within 13-33 min, where the model's palm held every run at 4-7 RPM
+(reports/teacher_neg_experiments.md). Whether the real palm is that slippery is unmeasured, so the
+model keeps its friction and the evaluation its model: the slippery palm is a scaffold of training
+only. Over the ramp's iterations the palm's contact friction moves linearly to exactly the value
+the model gives it (the cube geom's, the average of the two materials), so from the ramp's end on
+the run trains in the evaluation's world. The learning curve's evaluations always run in that
+world (their own sims). Measured: the gait did not survive the ramp; the option stays for the
+experiment's rerun, as ``lock_joints`` does.
 
 The palm's and the tower's geoms get a priority above the cube's, so that their contacts with the
 cube take the palm geom's friction instead of the cube geom's; both are condim 3 with default

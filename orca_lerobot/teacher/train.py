@@ -121,6 +121,7 @@ def runner_cfg(cfg: TrainConfig) -> dict:
             "max_grad_norm": p.max_grad_norm,
             "schedule": p.schedule,
             "desired_kl": p.desired_kl,
+            "use_mixed_precision": p.use_mixed_precision,
         },
         "logger": "tensorboard",
         "multi_gpu": None,
@@ -144,7 +145,7 @@ class IterationLogger(Logger):
                 super().log(**kwargs)
         else:
             super().log(**kwargs)
-        std = float(kwargs["action_std"].mean())
+        std = float(kwargs["action_std"].detach().mean())
         self.on_iteration(kwargs["it"], kwargs["collect_time"], kwargs["learn_time"], std)
 
 

@@ -89,7 +89,8 @@ class TrainConfig:
     # (None: the whole run), e.g. --lock_joints='[thumb_abd,thumb_mcp,thumb_pip,thumb_dip]'.
     # Measured on -z from scratch (seed 8000), the thumb held: 0.06-0.14 RPM over 16 min, against
     # 8.2 at 2 min without the lock (reports/teacher_neg_experiments.md); the thumb's abduction alone held,
-    # 0.02-0.05 RPM over 11 min. No shipped config uses it.
+    # 0.02-0.05 RPM over 11 min; the thumb held under the first task's easier physics, 0.04-0.23 RPM
+    # over 25 min at two seeds. No shipped config uses it.
     lock_joints: list[str] = field(default_factory=list)
     lock_iterations: int | None = None
     # A slippery palm early in training, ramped to the model's friction (teacher/palm_friction.py;

@@ -19,7 +19,7 @@ import numpy as np
 
 from orca_lerobot import hand
 from orca_lerobot.constants import target_position
-from orca_lerobot.sim.model import ModelConfig, build_model
+from orca_lerobot.sim.model import ModelConfig, build_model, joint_qpos_addr
 from orca_lerobot.sim.proxy import build_proxy_model
 from orca_lerobot.sim.task import TaskConfig
 
@@ -28,35 +28,39 @@ SETTLE_STEPS = 240  # 2 s of physics
 PUSH_STEPS, MEASURE_FROM = 360, 120  # 3 s of torque, measured over the last 2 s
 
 
-def spin_rate(model: mujoco.MjModel, pose: np.ndarray, cube_mm: float, torque: float) -> tuple[float, float]:
-    """(mean angular velocity about z in rad/s under a constant ``torque`` in N m, the resting
-    cube's centre height in m)."""
+def settled(model: mujoco.MjModel, pose: np.ndarray, cube_mm: float) -> mujoco.MjData:
+    """The cube at rest on the palm after SETTLE_STEPS, the hand held at ``pose``."""
     d = mujoco.MjData(model)
-    for j, q in zip(hand.JOINTS, pose, strict=True):
-        d.qpos[model.jnt_qposadr[model.joint(j.name).id]] = q
+    d.qpos[joint_qpos_addr(model)] = pose
     d.ctrl[:] = pose
     qa = model.jnt_qposadr[model.joint("cube").id]
-    da = model.jnt_dofadr[model.joint("cube").id]
     d.qpos[qa : qa + 3] = target_position(cube_mm) + [0.0, 0.0, 0.003]
     d.qpos[qa + 3 : qa + 7] = [1.0, 0.0, 0.0, 0.0]
     for _ in range(SETTLE_STEPS):
         mujoco.mj_step(model, d)
-    height = float(d.qpos[qa + 2])
+    return d
+
+
+def spin_rate(model: mujoco.MjModel, rest: mujoco.MjData, torque: float) -> float:
+    """Mean angular velocity about z (rad/s) of the cube from ``rest`` under a constant ``torque`` (N m)."""
+    d = mujoco.MjData(model)
+    mujoco.mj_copyData(d, model, rest)
     d.xfrc_applied[model.body("cube").id, 5] = torque
+    da = model.jnt_dofadr[model.joint("cube").id]
     rates = []
     for i in range(PUSH_STEPS):
         mujoco.mj_step(model, d)
         if i >= MEASURE_FROM:
             rates.append(d.qvel[da + 5])  # the free joint's angular velocity about the cube's z
-    return float(np.mean(rates)), height
+    return float(np.mean(rates))
 
 
-def sliding_torque(model: mujoco.MjModel, pose: np.ndarray, cube_mm: float, bisections: int = 12) -> float:
+def sliding_torque(model: mujoco.MjModel, rest: mujoco.MjData, bisections: int = 12) -> float:
     """The smallest constant torque about z (N m, within 0.1 N m / 2**bisections) that slides the cube."""
     lo, hi = 0.0, 0.1
     for _ in range(bisections):
         mid = 0.5 * (lo + hi)
-        if abs(spin_rate(model, pose, cube_mm, mid)[0]) > SLIDING_RAD_S:
+        if abs(spin_rate(model, rest, mid)) > SLIDING_RAD_S:
             hi = mid
         else:
             lo = mid
@@ -73,13 +77,15 @@ def main() -> None:
     out: dict = {"cube_mm": args.cube, "sliding_rad_s": SLIDING_RAD_S}
     for world, model in worlds.items():
         for pose_name, pose in poses.items():
-            torque = sliding_torque(model, pose, args.cube)
-            creep = spin_rate(model, pose, args.cube, 0.5 * torque)
+            rest = settled(model, pose, args.cube)
+            torque = sliding_torque(model, rest)
+            creep = spin_rate(model, rest, 0.5 * torque)
+            height = rest.qpos[model.jnt_qposadr[model.joint("cube").id] + 2]
             out[f"{world}_{pose_name}_slides_above_mn_m"] = round(1000 * torque, 1)
-            out[f"{world}_{pose_name}_creep_at_half_rad_s"] = round(creep[0], 3)
-            out[f"{world}_{pose_name}_cube_z_mm"] = round(1000 * creep[1], 1)
+            out[f"{world}_{pose_name}_creep_at_half_rad_s"] = round(creep, 3)
+            out[f"{world}_{pose_name}_cube_z_mm"] = round(1000 * float(height), 1)
             print(f"{world:5s} {pose_name} pose: slides above {1000 * torque:.1f} mN m", end=", ")
-            print(f"creeps at {creep[0]:.3f} rad/s under half of it")
+            print(f"creeps at {creep:.3f} rad/s under half of it")
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
 

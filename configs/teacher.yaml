@@ -10,6 +10,15 @@
 # r_dir per step fell (15.7 -> 11.9, 44 -> 34), so it was stopped. Continued with this file's reward
 # (--init_from policies/teacher/pos, a 300-iteration critic warm-up, seed 7100), it went the other way
 # within 6 min of the warm-up: 1.07 -> 1.25 rad/s for 0.5, the 65 mm column 4.2 -> 0.5 RPM.
+#
+# From scratch this file seldom finds the +z gait: 0.4 RPM on the curve after 19 min at seed 0, and
+# the first teacher's own commit rerun on this machine 1.4 at 6.5 min where the original had 15.8 at
+# 6.9 (reports/teacher_neg_experiments.md). The shipped +z is that first +z teacher (kept in git at
+# commit 84274b5, policies/teacher/) fine-tuned 100 min on this file. To rebuild it from there:
+#   mkdir -p outputs/first_teacher && for f in config.json model.safetensors learning_curve.csv; do
+#     git show 84274b5:policies/teacher/$f > outputs/first_teacher/$f; done
+#   orca-lerobot train-teacher --config configs/teacher.yaml --init_from=outputs/first_teacher \
+#     --run_dir=runs/teacher_pos_rebuilt --wall_minutes=100
 actor: teacher
 run_dir: runs/teacher_pos  # fine-tuned from the first +z teacher (a copy of runs/teacher)
 sim:

@@ -13,12 +13,18 @@
 #
 # From scratch this file seldom finds the +z gait: 0.4 RPM on the curve after 19 min at seed 0, and
 # the first teacher's own commit rerun on this machine 1.4 at 6.5 min where the original had 15.8 at
-# 6.9 (reports/teacher_neg_experiments.md). The shipped +z is that first +z teacher (kept in git at
-# commit 84274b5, policies/teacher/) fine-tuned 100 min on this file. To rebuild it from there:
+# 6.9 (reports/teacher_neg_experiments.md). The shipped +z is that first +z teacher (its actor is
+# kept in git at commit 84274b5, policies/teacher/) fine-tuned 100 min on this file from the first
+# run's checkpoint, critic included, which no longer exists. From the actor alone with a fresh
+# critic (its 50-iteration warm-up), the 55 mm gait does not survive the fine-tune:
 #   mkdir -p outputs/first_teacher && for f in config.json model.safetensors learning_curve.csv; do
 #     git show 84274b5:policies/teacher/$f > outputs/first_teacher/$f; done
 #   orca-lerobot train-teacher --config configs/teacher.yaml --init_from=outputs/first_teacher \
-#     --run_dir=runs/teacher_pos_rebuilt --wall_minutes=100
+#     --run_dir=runs/teacher_pos_rebuilt --wall_minutes=36
+# read 13.5, 11.8, 10.8, 8.4, 6.1, 4.7, then 3.3-7.4 RPM at 55 mm over iterations 950-1500
+# (34.7-70.4 min; the shipped fine-tune 11.6-13.1 there), while 45 mm held 9.4-13.8. So the shipped +z's weights
+# (policies/teacher/pos) are the artifact; a run's checkpoint, critic included, is what lets a later
+# run continue it without this loss (runs/ is local state: keep it, or push it to the hub).
 actor: teacher
 run_dir: runs/teacher_pos  # fine-tuned from the first +z teacher (a copy of runs/teacher)
 sim:

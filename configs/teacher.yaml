@@ -22,9 +22,10 @@
 #   orca-lerobot train-teacher --config configs/teacher.yaml --init_from=outputs/first_teacher \
 #     --run_dir=runs/teacher_pos_rebuilt --wall_minutes=36
 # read 13.5, 11.8, 10.8, 8.4, 6.1, 4.7, then 3.3-7.4 RPM at 55 mm over iterations 950-1500
-# (34.7-70.4 min; the shipped fine-tune 11.6-13.1 there), while 45 mm held 9.4-13.8. So the shipped +z's weights
-# (policies/teacher/pos) are the artifact; a run's checkpoint, critic included, is what lets a later
-# run continue it without this loss (runs/ is local state: keep it, or push it to the hub).
+# (34.7-70.4 min; the shipped fine-tune 11.6-13.1 there), while 45 mm held 9.4-13.8. So the
+# shipped +z's weights (policies/teacher/pos) are the artifact; a run's checkpoint, critic included,
+# is what lets a later run continue it without this loss (runs/ is local state: keep it, or push it
+# to the hub).
 actor: teacher
 run_dir: runs/teacher_pos  # fine-tuned from the first +z teacher (a copy of runs/teacher)
 sim:

@@ -11,21 +11,17 @@
 # (--init_from policies/teacher/pos, a 300-iteration critic warm-up, seed 7100), it went the other way
 # within 6 min of the warm-up: 1.07 -> 1.25 rad/s for 0.5, the 65 mm column 4.2 -> 0.5 RPM.
 #
-# From scratch this file seldom finds the +z gait: 0.4 RPM on the curve after 19 min at seed 0, and
-# the first teacher's own commit rerun on this machine 1.4 at 6.5 min where the original had 15.8 at
-# 6.9 (reports/teacher_neg_experiments.md). The shipped +z is that first +z teacher (its actor is
-# kept in git at commit 84274b5, policies/teacher/) fine-tuned 100 min on this file from the first
-# run's checkpoint, critic included, which no longer exists. From the actor alone with a fresh
-# critic (its 50-iteration warm-up), the 55 mm gait does not survive the fine-tune:
+# From scratch this file seldom finds the +z gait, and the shipped +z cannot be rebuilt from the
+# repository: it is the first +z teacher (its actor kept in git at commit 84274b5, policies/teacher/)
+# fine-tuned 100 min on this file from that run's checkpoint, whose critic is lost; from the actor
+# alone with a fresh critic the 55 mm gait did not survive. So the weights in policies/teacher/pos
+# are the artifact, and a run's checkpoint is what lets a later run continue it (runs/ is local
+# state: keep it, or push it to the hub). The runs and their numbers:
+# reports/teacher_neg_experiments.md ("The +z gait from scratch"). The rebuild tried there:
 #   mkdir -p outputs/first_teacher && for f in config.json model.safetensors learning_curve.csv; do
 #     git show 84274b5:policies/teacher/$f > outputs/first_teacher/$f; done
 #   orca-lerobot train-teacher --config configs/teacher.yaml --init_from=outputs/first_teacher \
 #     --run_dir=runs/teacher_pos_rebuilt --wall_minutes=36
-# read 13.5, 11.8, 10.8, 8.4, 6.1, 4.7, then 3.3-7.4 RPM at 55 mm over iterations 950-1500
-# (34.7-70.4 min; the shipped fine-tune 11.6-13.1 there), while 45 mm held 9.4-13.8. So the
-# shipped +z's weights (policies/teacher/pos) are the artifact; a run's checkpoint, critic included,
-# is what lets a later run continue it without this loss (runs/ is local state: keep it, or push it
-# to the hub).
 actor: teacher
 run_dir: runs/teacher_pos  # fine-tuned from the first +z teacher (a copy of runs/teacher)
 sim:

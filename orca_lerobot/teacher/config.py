@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from orca_lerobot import hand
 from orca_lerobot.sim.batch import SimConfig
 from orca_lerobot.sim.task import REWARD_TERMS, CurriculumConfig, RewardConfig
+from orca_lerobot.teacher.finger_sweep import FingerSweepConfig
 from orca_lerobot.teacher.palm_friction import PalmFrictionConfig
 
 
@@ -98,6 +99,10 @@ class TrainConfig:
     # over iterations 850-1350): the slippery palm's 13 RPM gait fell to 4.4-5.4 RPM on the curve once
     # in the model's world, 3.69 under the protocol (reports/teacher_neg_experiments.md). Off by default.
     palm_friction: PalmFrictionConfig = field(default_factory=PalmFrictionConfig)
+    # A shaping term paying the fingers' links for sweeping around the cube in the commanded
+    # direction while they touch it, faded out over fade_start-fade_end (teacher/finger_sweep.py;
+    # training only). Off by default (weight 0).
+    finger_sweep: FingerSweepConfig = field(default_factory=FingerSweepConfig)
     torch_threads: int = 1
     quiet: bool = True  # one progress line per iteration instead of rsl_rl's block
 

@@ -36,6 +36,7 @@ from orca_lerobot.rollout.vecenv import ACTOR_GROUPS, OrcaVecEnv
 from orca_lerobot.teacher.checkpoint import CHECKPOINT, find_checkpoint, load_checkpoint, save_checkpoint
 from orca_lerobot.teacher.config import TrainConfig, reward_of
 from orca_lerobot.teacher.critic_obs import PHYSICS_GROUP, PhysicsCriticVecEnv
+from orca_lerobot.teacher.finger_sweep import with_finger_sweep
 from orca_lerobot.teacher.joint_lock import LockedActionMap
 from orca_lerobot.teacher.palm_friction import PalmFrictionCurriculum
 
@@ -85,6 +86,8 @@ def make_env(cfg: TrainConfig) -> OrcaVecEnv:
     if cfg.lock_joints:
         action_map = LockedActionMap(action_map, cfg.lock_joints, home)
     env_class = PhysicsCriticVecEnv if cfg.ppo.critic_physics else OrcaVecEnv
+    if cfg.finger_sweep.weight > 0:
+        env_class = with_finger_sweep(env_class, cfg.finger_sweep)
     return env_class(cfg.sim, actor=cfg.actor, action_map=action_map)
 
 
@@ -193,6 +196,8 @@ class TeacherRunner(OnPolicyRunner):
         self.env.sim.set_progress(it)
         if self.palm is not None:
             self.palm.set_progress(it)
+        if hasattr(self.env, "shaping"):
+            self.env.shaping.set_progress(it)
         lock, until = self.env.action_map, self.train_cfg.lock_iterations
         if isinstance(lock, LockedActionMap) and lock.active and until is not None and it >= until:
             lock.active = False
@@ -212,6 +217,8 @@ class TeacherRunner(OnPolicyRunner):
                 self.frozen_actor = None
         self.set_progress(it + 1)
         self.logger.writer.add_scalar("Curriculum/ramp_scale", cfg.sim.task.curriculum.ramp(it + 1), it)
+        if hasattr(self.env, "shaping"):
+            self.logger.writer.add_scalar("Curriculum/finger_sweep_weight", self.env.shaping.weight, it)
         if self.palm is not None:
             self.logger.writer.add_scalar("Curriculum/palm_friction", float(self.palm.contact_friction().mean()), it)
         steps = cfg.ppo.num_steps_per_env * self.env.num_envs

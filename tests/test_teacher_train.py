@@ -260,6 +260,11 @@ def test_joint_lock_holds_the_thumb_at_home_until_its_release(tmp_path):
     runner.learn(num_learning_iterations=1)  # iteration 0: evaluated under the lock, then released
     assert not lock.active
     np.testing.assert_allclose(lock.to_joint(full), np.broadcast_to(hand.ROM_HIGH, full.shape))
+    # released, the actor itself holds the thumb at home at first (the hand-over), the rest as it learned
+    with torch.no_grad():
+        q = lock.to_joint(runner.alg.actor(runner.env.get_observations()).numpy())
+    np.testing.assert_allclose(q[:, idx], np.broadcast_to(home[idx], (len(q), len(idx))), atol=1e-5)
+    assert np.ptp(q[:, other], axis=0).max() > 0.0
     # the exported actor carries no lock: its map is the plain one of the run's action space
     assert RslRlPolicy(runner.alg.get_policy(), "teacher", lock.to_meta()).action_map == lock.inner
 

@@ -8,8 +8,15 @@ find a finger gait first; releasing it later lets the thumb join. The lock acts 
 action map, in training and in the learning curve's evaluation alike; an exported actor carries no
 lock (ship a run only after its lock is released).
 
+At the release (``hand_over``) the actor's outputs for the held joints are made the home pose:
+its last layer's rows for them get zero weights and the home action as bias, so the release
+changes nothing at first and PPO explores the joints from where the lock held them. The actor
+never learned those outputs while they were overridden: released as they were, the thumb went
+wherever they pointed and the -z finger gait of seed 8000 (with ``finger_sweep``) fell from 7.1 to
+0.2 RPM on the curve at the release (reports/teacher_neg_experiments.md).
+
 Measured: with the thumb held, -z from scratch stayed at 0.06-0.14 RPM over 16 min (seed 8000;
-without the lock 8.2 RPM at 2 min), so no shipped config uses it.
+without the lock 8.2 RPM at 2 min); with ``finger_sweep`` as well, the fingers found a -z gait.
 """
 
 from __future__ import annotations
@@ -17,6 +24,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+import torch
 
 from orca_lerobot import hand
 from orca_lerobot.rollout.action_space import ActionMap
@@ -39,3 +47,23 @@ class LockedActionMap:
 
     def to_meta(self) -> dict:
         return self.inner.to_meta()  # the lock is the training's, not the actor's
+
+    def home_action(self) -> np.ndarray:
+        """The actor outputs that the inner map takes onto the held joints' home pose."""
+        if self.inner.scale is None:
+            q = np.zeros(hand.NUM_JOINTS)
+            q[self.index] = self.home
+            return hand.joint_to_action(q)[self.index]
+        return (self.home - np.asarray(self.inner.home)[self.index]) / self.inner.scale
+
+    @torch.no_grad()
+    def hand_over(self, actor: torch.nn.Module) -> None:
+        """Release the lock with the actor's outputs for the held joints set to home (the last
+        linear layer's rows: zero weights, the home action as bias)."""
+        last = [m for m in actor.modules() if isinstance(m, torch.nn.Linear)][-1]
+        if last.out_features != hand.NUM_JOINTS:
+            raise ValueError(f"the actor's last linear layer has {last.out_features} outputs, not {hand.NUM_JOINTS}")
+        rows = torch.as_tensor(self.index)
+        last.weight[rows] = 0.0
+        last.bias[rows] = torch.as_tensor(self.home_action(), dtype=last.bias.dtype)
+        self.active = False

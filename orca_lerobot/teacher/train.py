@@ -192,7 +192,8 @@ class TeacherRunner(OnPolicyRunner):
 
     def set_progress(self, it: int) -> None:
         """Training stands at iteration ``it``: the task's curriculum, the palm's friction (if its
-        curriculum is on), and the joint lock, which holds before ``lock_iterations`` (None: always)."""
+        curriculum is on), and the joint lock, which holds before ``lock_iterations`` (None: always)
+        and hands the held joints over to the actor at home (``LockedActionMap.hand_over``)."""
         self.env.sim.set_progress(it)
         if self.palm is not None:
             self.palm.set_progress(it)
@@ -200,6 +201,8 @@ class TeacherRunner(OnPolicyRunner):
             self.env.shaping.set_progress(it)
         lock, until = self.env.action_map, self.train_cfg.lock_iterations
         if isinstance(lock, LockedActionMap) and lock.active and until is not None and it >= until:
+            if it == until:  # the release itself (a run resumed past it had it already)
+                lock.hand_over(self.alg.actor)
             lock.active = False
             print(f"joint lock released at iteration {it}: {', '.join(self.train_cfg.lock_joints)}", flush=True)
 

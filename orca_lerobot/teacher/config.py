@@ -101,7 +101,8 @@ class TrainConfig:
     palm_friction: PalmFrictionConfig = field(default_factory=PalmFrictionConfig)
     # A shaping term paying the fingers' links for sweeping around the cube in the commanded
     # direction while they touch it, faded out over fade_start-fade_end (teacher/finger_sweep.py;
-    # training only). Off by default (weight 0).
+    # training only). Off by default (weight 0). With the thumb held (lock_joints), it gave seed 8000
+    # the first -z finger gait found here, seed 9000 none (reports/teacher_neg_experiments.md).
     finger_sweep: FingerSweepConfig = field(default_factory=FingerSweepConfig)
     torch_threads: int = 1
     quiet: bool = True  # one progress line per iteration instead of rsl_rl's block

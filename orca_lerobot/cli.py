@@ -160,6 +160,16 @@ def cmd_evaluate(args: argparse.Namespace, rest: list[str]) -> None:
     print(text)
 
 
+def cmd_compare(args: argparse.Namespace, rest: list[str]) -> None:
+    from orca_lerobot.eval.compare import METRICS, CompareError, load_record, report
+
+    try:
+        a, b = load_record(args.a), load_record(args.b)
+        print(report(a, b, (args.a, args.b), tuple(args.metrics or METRICS)))
+    except CompareError as exc:
+        raise SystemExit(f"compare: {exc}") from None
+
+
 def cmd_ingest_mcap(args: argparse.Namespace, rest: list[str]) -> None:
     from orca_lerobot.data.mcap_ingest import McapIngestConfig, McapIngestError, ingest_mcap
     from orca_lerobot.data.writer import DatasetExistsError
@@ -307,6 +317,12 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--cache", action="store_true", default=S, help="read/write the result in reports/evals")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser("compare", help="two evaluations: means, difference, test, p-value and effect size")
+    p.add_argument("a", metavar="A.json", help="an `evaluate --json` file or a reports/evals record")
+    p.add_argument("b", metavar="B.json")
+    p.add_argument("--metrics", nargs="+", metavar="M", help="rpm ra dfsr dc omega_z (default: all)")
+    p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("ingest-mcap", help="ROS 2 MCAP bags of the real hand -> a LeRobot dataset (a bag an episode)")
     p.add_argument("bags", nargs="+", metavar="BAG", help="ROS 2 .mcap files")

@@ -265,8 +265,33 @@ def test_joint_lock_holds_the_thumb_at_home_until_its_release(tmp_path):
         q = lock.to_joint(runner.alg.actor(runner.env.get_observations()).numpy())
     np.testing.assert_allclose(q[:, idx], np.broadcast_to(home[idx], (len(q), len(idx))), atol=1e-5)
     assert np.ptp(q[:, other], axis=0).max() > 0.0
-    # the exported actor carries no lock: its map is the plain one of the run's action space
+    # the exported actor's map is the plain one of the run's action space
     assert RslRlPolicy(runner.alg.get_policy(), "teacher", lock.to_meta()).action_map == lock.inner
+
+
+def test_an_actor_exported_under_the_lock_holds_the_joints_at_home(tmp_path):
+    from orca_lerobot import hand
+    from orca_lerobot.rollout.rsl_rl_policy import RslRlPolicy
+    from orca_lerobot.teacher.train import export
+
+    thumb = ["thumb_abd", "thumb_mcp", "thumb_pip", "thumb_dip"]
+    runner = tiny_runner(tmp_path / "run", f"--lock_joints=[{','.join(thumb)}]")  # held for the whole run
+    idx = [hand.joint_index(n) for n in thumb]
+    other = [i for i in range(hand.NUM_JOINTS) if i not in idx]
+    with torch.no_grad():
+        runner.alg.get_policy().mlp[-1].bias.fill_(0.5)  # an actor whose thumb outputs point away from home
+    obs = runner.env.get_observations()
+    with torch.no_grad():
+        before = runner.alg.get_policy()(obs).numpy()
+    policy = RslRlPolicy.from_dir(export(runner, tmp_path / "policy"))
+    q = policy.act(obs)
+    home = runner.train_cfg.sim.task.home_pose()
+    np.testing.assert_allclose(q[:, idx], np.broadcast_to(home[idx], (len(q), len(idx))), atol=1e-5)
+    np.testing.assert_allclose(q[:, other], runner.env.action_map.to_joint(before)[:, other], atol=1e-5)
+    # the training's own actor is left as it was, and the lock still holds
+    with torch.no_grad():
+        np.testing.assert_allclose(runner.alg.get_policy()(obs).numpy(), before)
+    assert runner.env.action_map.active
 
 
 def test_an_unknown_joint_to_lock_is_named():

@@ -5,8 +5,8 @@ driving torque about z, scripts/measure_drive_torque.py), the fingers touch it i
 the frames, and the gait plateaus at 4-7 RPM on the curve. The +z gait drives with the fingers' pp
 links and holds with the thumb. Holding the thumb still takes that attractor away, so PPO has to
 find a finger gait first; releasing it later lets the thumb join. The lock acts on the joint targets after the actor's
-action map, in training and in the learning curve's evaluation alike; an exported actor carries no
-lock (ship a run only after its lock is released).
+action map, in training and in the learning curve's evaluation alike. An actor exported while the
+lock holds carries it baked in (``write_home`` on a copy), so the protocol evaluates what the curve did.
 
 At the release (``hand_over``) the actor's outputs for the held joints are made the home pose:
 its last layer's rows for them get zero weights and the home action as bias, so the release
@@ -56,14 +56,18 @@ class LockedActionMap:
             return hand.joint_to_action(q)[self.index]
         return (self.home - np.asarray(self.inner.home)[self.index]) / self.inner.scale
 
-    @torch.no_grad()
     def hand_over(self, actor: torch.nn.Module) -> None:
-        """Release the lock with the actor's outputs for the held joints set to home (the last
-        linear layer's rows: zero weights, the home action as bias)."""
+        """Release the lock with the actor's outputs for the held joints set to home."""
+        self.write_home(actor)
+        self.active = False
+
+    @torch.no_grad()
+    def write_home(self, actor: torch.nn.Module) -> None:
+        """Make the actor output home for the held joints whatever it sees: the last linear
+        layer's rows for them get zero weights and the home action as bias."""
         last = [m for m in actor.modules() if isinstance(m, torch.nn.Linear)][-1]
         if last.out_features != hand.NUM_JOINTS:
             raise ValueError(f"the actor's last linear layer has {last.out_features} outputs, not {hand.NUM_JOINTS}")
         rows = torch.as_tensor(self.index)
         last.weight[rows] = 0.0
         last.bias[rows] = torch.as_tensor(self.home_action(), dtype=last.bias.dtype)
-        self.active = False

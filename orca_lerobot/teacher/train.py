@@ -11,6 +11,7 @@ curriculum told the training's progress. It all hangs on rsl_rl's per-iteration 
 from __future__ import annotations
 
 import contextlib
+import copy
 import csv
 import dataclasses
 import io
@@ -475,7 +476,12 @@ def continue_run(runner: TeacherRunner, folder: str | Path) -> None:
 
 
 def export(runner: TeacherRunner, out: Path) -> Path:
+    """The actor as a PPO folder; a joint lock still holding is baked into a copy of it."""
     cfg = runner.train_cfg
+    actor, lock = runner.alg.get_policy(), runner.env.action_map
+    if isinstance(lock, LockedActionMap) and lock.active:
+        actor = copy.deepcopy(actor)
+        lock.write_home(actor)
     groups = runner.env.get_observations()
     dims = {k: int(groups[k].shape[-1]) for k in ACTOR_GROUPS[cfg.actor]}
     meta = {
@@ -487,7 +493,7 @@ def export(runner: TeacherRunner, out: Path) -> Path:
     }
     p = cfg.ppo
     return export_policy(
-        runner.alg.get_policy(),
+        actor,
         cfg.actor,
         dims,
         actor_model_cfg(p.actor_hidden_dims, p.activation, p.init_std),

@@ -1,0 +1,89 @@
+"""Two evaluations compared metric by metric: both means with intervals, the difference of means
+with its interval, the test's p-value and the effect size (``orca-lerobot compare A.json B.json``).
+
+The protocol seeds trial i with seed + i, so two policies evaluated on the same cell, trials and
+seed met the same draws trial by trial: such records are paired (Wilcoxon signed-rank, matched-
+pairs r). Records of different protocols are independent samples (Mann-Whitney U, rank-biserial
+r). r > 0 means A's values are larger, which is better for RPM, RA, DFSR and omega_z, worse for DC.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from orca_lerobot.eval.cell import METRICS
+from orca_lerobot.eval.stats import Comparison, bootstrap_ci, compare, compare_paired, fmt_ci
+
+PAIRING_KEYS = ("cube_size_mm", "speed", "direction", "trials", "seconds", "seed", "world", "condition")
+
+
+class CompareError(ValueError):
+    """A record that cannot be compared, named with the file and the field."""
+
+
+def load_record(path: str | Path) -> dict:
+    """An ``evaluate --json`` file or a cache record (reports/evals), checked for per-trial values."""
+    path = Path(path)
+    try:
+        rec = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise CompareError(f"{path}: not a readable JSON evaluation ({exc})") from None
+    per_trial = rec.get("per_trial") if isinstance(rec, dict) else None
+    if not isinstance(per_trial, dict) or "rpm" not in per_trial:
+        raise CompareError(f"{path}: no per_trial.rpm (write it with `orca-lerobot evaluate --json`)")
+    return rec
+
+
+def protocol_of(rec: dict) -> dict:
+    """The cell a record measured, as the cache writes it (``protocol``), from either form."""
+    if isinstance(rec.get("protocol"), dict):
+        return {k: rec["protocol"].get(k) for k in PAIRING_KEYS}
+    cell = rec.get("cell", {})
+    return {
+        "cube_size_mm": rec.get("cube_mm", cell.get("cube_mm")),
+        "speed": abs(rec["speed"]) if rec.get("speed") is not None else cell.get("speed"),
+        "direction": cell.get("direction"),
+        **{k: rec.get(k) for k in ("trials", "seconds", "seed", "world", "condition")},
+    }
+
+
+def paired(a: dict, b: dict) -> bool:
+    """The same cell, trial count and seed: trial i of A met trial i of B's draws."""
+    pa, pb = protocol_of(a), protocol_of(b)
+    return None not in pa.values() and pa == pb
+
+
+def compare_records(a: dict, b: dict, metrics: tuple[str, ...] = METRICS) -> dict[str, tuple[dict, dict, Comparison]]:
+    """{metric: (A's interval, B's interval, the comparison)} for the metrics both records hold."""
+    unknown = [m for m in metrics if m not in METRICS]
+    if unknown:
+        raise CompareError(f"--metrics: unknown {', '.join(unknown)} (known: {' '.join(METRICS)})")
+    test = compare_paired if paired(a, b) else compare
+    out = {}
+    for m in metrics:
+        if m in a["per_trial"] and m in b["per_trial"]:
+            xa, xb = a["per_trial"][m], b["per_trial"][m]
+            out[m] = (bootstrap_ci(xa).to_json(), bootstrap_ci(xb).to_json(), test(xa, xb))
+    return out
+
+
+def report(a: dict, b: dict, names: tuple[str, str], metrics: tuple[str, ...] = METRICS) -> str:
+    """The comparison as a markdown table with a line saying which test was used and why."""
+    how = (
+        "paired by trial (same cell, trials and seed): Wilcoxon signed-rank, matched-pairs r"
+        if paired(a, b)
+        else f"independent samples (protocols differ: {protocol_of(a)} vs {protocol_of(b)}): Mann-Whitney U, r"
+    )
+    lines = [
+        f"A = {names[0]}, B = {names[1]}; {how}; r > 0: A larger",
+        "",
+        "| metric | A: mean [95% CI] | B: mean [95% CI] | A - B [95% CI] | p | effect r |",
+        "|---|---|---|---|---|---|",
+    ]
+    for m, (ia, ib, c) in compare_records(a, b, metrics).items():
+        js = c.to_json()
+        p = "n/a" if js["p"] is None else f"{js['p']:.2g}"
+        r = "n/a" if js["effect_r"] is None else f"{js['effect_r']:+.2f}"
+        lines.append(f"| {m} | {fmt_ci(ia)} | {fmt_ci(ib)} | {c.diff.fmt()} | {p} | {r} |")
+    return "\n".join(lines)

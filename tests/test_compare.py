@@ -1,0 +1,74 @@
+"""orca-lerobot compare: two evaluations, the right test for how they were drawn, errors named."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orca_lerobot.eval.compare import CompareError, compare_records, load_record, paired, report
+
+CLI = str(Path(sys.executable).parent / "orca-lerobot")
+
+
+def record(rpm, dc, seed=12345, cube=55.0, speed=-1.5) -> dict:
+    """An ``evaluate --json`` result as the command writes it (per-trial values and the cell)."""
+    return {
+        "per_trial": {"rpm": list(rpm), "dc": list(dc), "dfsr": [None if r == 0 else 100.0 for r in rpm]},
+        "cell": {"cube_mm": cube, "speed": abs(speed), "direction": "-z" if speed < 0 else "+z"},
+        "cube_mm": cube,
+        "trials": len(rpm),
+        "seconds": 60.0,
+        "seed": seed,
+        "speed": speed,
+        "world": "sim",
+        "condition": "nominal",
+    }
+
+
+def test_the_same_cell_and_seed_is_paired_by_trial_and_a_cache_record_matches_an_evaluate_file():
+    a = record([5.0] * 8, [0] * 8)
+    cached = {"per_trial": a["per_trial"], "protocol": {
+        "cube_size_mm": 55.0, "speed": 1.5, "direction": "-z", "trials": 8, "seconds": 60.0, "seed": 12345,
+        "world": "sim", "condition": "nominal"}}  # fmt: skip
+    assert paired(a, cached)
+    assert not paired(a, record([5.0] * 8, [0] * 8, seed=777))
+    assert not paired(a, record([5.0] * 8, [0] * 8, speed=1.5))
+
+
+def test_a_policy_faster_on_every_paired_trial_is_told_apart_and_a_copy_is_not():
+    rng = np.random.default_rng(0)
+    base = rng.uniform(2.0, 6.0, 32)
+    slow, fast = record(base, [1] * 32), record(base + rng.uniform(1.0, 3.0, 32), [0] * 32)
+    rpm, _, c = compare_records(fast, slow)["rpm"]
+    assert c.p < 1e-5 and c.effect == pytest.approx(1.0) and 1.0 < c.diff.mean < 3.0
+    assert rpm["mean"] == pytest.approx(float(np.mean(fast["per_trial"]["rpm"])), abs=1e-3)
+    dc = compare_records(fast, slow)["dc"][2]
+    assert dc.effect == pytest.approx(-1.0)  # fewer drops: r < 0 (A smaller)
+    same = compare_records(slow, slow)["rpm"][2]
+    assert same.p == 1.0 and same.effect == 0.0
+    # trials where one side is undefined (no DFSR without a turn) leave the pair out
+    assert compare_records(record([0.0] + [4.0] * 7, [0] * 8), record([3.0] * 8, [0] * 8))["dfsr"][2].n_a == 7
+
+
+def test_different_protocols_are_compared_as_independent_samples():
+    a, b = record([6.0] * 16, [0] * 16, seed=1), record(np.linspace(1, 3, 16), [0] * 16, seed=2)
+    text = report(a, b, ("a.json", "b.json"), ("rpm",))
+    assert "Mann-Whitney" in text and "| rpm |" in text
+
+
+def test_bad_input_is_named_with_the_file_and_field(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"rpm": {"mean": 3.0}}))
+    with pytest.raises(CompareError, match=r"bad\.json: no per_trial\.rpm"):
+        load_record(bad)
+    with pytest.raises(CompareError, match="unknown speed"):
+        compare_records(record([1.0], [0]), record([1.0], [0]), ("speed",))
+    good = tmp_path / "good.json"
+    good.write_text(json.dumps(record([4.0, 5.0], [0, 1])))
+    out = subprocess.run([CLI, "compare", str(good), str(tmp_path / "missing.json")], capture_output=True, text=True)
+    assert out.returncode != 0 and "missing.json: not a readable JSON evaluation" in out.stderr
+    out = subprocess.run([CLI, "compare", str(good), str(good), "--metrics", "rpm"], capture_output=True, text=True)
+    assert out.returncode == 0 and "paired by trial" in out.stdout and "| rpm | 4.50" in out.stdout

@@ -30,7 +30,8 @@ def _parse(config_class, config: str | None, overrides: list[str]):
         return draccus.parse(config_class=config_class, config_path=config, args=overrides)
     except draccus.utils.DraccusException as exc:
         where = f"{config}" if config else "overrides"
-        raise ValueError(f"{where}: {exc} (overrides: {' '.join(overrides) or 'none'})") from exc
+        why = f": {exc.__cause__}" if exc.__cause__ is not None else ""  # a config's own check, e.g. a range
+        raise ValueError(f"{where}: {exc}{why} (overrides: {' '.join(overrides) or 'none'})") from exc
 
 
 def join_dash_values(argv: list[str]) -> list[str]:

@@ -247,7 +247,11 @@ def test_joint_lock_holds_the_thumb_at_home_until_its_release(tmp_path):
 
     thumb = ["thumb_abd", "thumb_mcp", "thumb_pip", "thumb_dip"]
     runner = tiny_runner(
-        tmp_path / "run", f"--lock_joints=[{','.join(thumb)}]", "--lock_iterations=1", "--eval_seconds=0.5"
+        tmp_path / "run",
+        f"--lock_joints=[{','.join(thumb)}]",
+        "--lock_iterations=1",
+        "--lock_release_std=0.05",
+        "--eval_seconds=0.5",
     )
     lock, home = runner.env.action_map, runner.train_cfg.sim.task.home_pose()
     idx = [hand.joint_index(n) for n in thumb]
@@ -265,6 +269,10 @@ def test_joint_lock_holds_the_thumb_at_home_until_its_release(tmp_path):
         q = lock.to_joint(runner.alg.actor(runner.env.get_observations()).numpy())
     np.testing.assert_allclose(q[:, idx], np.broadcast_to(home[idx], (len(q), len(idx))), atol=1e-5)
     assert np.ptp(q[:, other], axis=0).max() > 0.0
+    # and explores them from there with the release's std, the other joints with the std they had
+    std = runner.alg.actor.distribution.std_param.detach().numpy()
+    np.testing.assert_allclose(std[idx], 0.05)
+    assert np.all(np.abs(std[other] - 0.5) < 0.1)  # init_std 0.5, one update later
     # the exported actor's map is the plain one of the run's action space
     assert RslRlPolicy(runner.alg.get_policy(), "teacher", lock.to_meta()).action_map == lock.inner
 
@@ -302,6 +310,10 @@ def test_an_unknown_joint_to_lock_is_named():
 
     with pytest.raises(KeyError, match="thumb_abduction"):
         draccus.parse(TrainConfig, args=["--lock_joints=[thumb_abduction]"])
+    with pytest.raises(ValueError, match="lock_release_std must be finite and > 0, got -0.1"):
+        TrainConfig(lock_release_std=-0.1)
+    out = subprocess.run([CLI, "train-teacher", "--lock_release_std=-0.1"], capture_output=True, text=True)
+    assert out.returncode != 0 and "lock_release_std must be finite and > 0, got -0.1" in out.stderr
 
 
 def test_a_run_from_a_shipped_actor_goes_on_with_its_clock_and_curve(tmp_path):

@@ -94,6 +94,8 @@ class TrainConfig:
     # over 25 min at two seeds. No shipped config uses it.
     lock_joints: list[str] = field(default_factory=list)
     lock_iterations: int | None = None
+    # The held joints' exploration std from the release on (None: the actor's std as it stands then).
+    lock_release_std: float | None = None
     # A slippery palm early in training, ramped to the model's friction (teacher/palm_friction.py;
     # training only: the evaluation's world is the model's). Measured on -z (seed 9000, 0.2 ramped
     # over iterations 850-1350): the slippery palm's 13 RPM gait fell to 4.4-5.4 RPM on the curve once
@@ -110,6 +112,8 @@ class TrainConfig:
     def __post_init__(self) -> None:
         for name in self.lock_joints:
             hand.joint_index(name)  # a one-line error naming the unknown joint
+        if self.lock_release_std is not None and not 0.0 < self.lock_release_std < float("inf"):
+            raise ValueError(f"lock_release_std must be finite and > 0, got {self.lock_release_std}")
         if self.ramp_iterations is None and self.ramp_terms is None:
             return
         task = self.sim.task

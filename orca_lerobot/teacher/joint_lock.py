@@ -56,9 +56,14 @@ class LockedActionMap:
             return hand.joint_to_action(q)[self.index]
         return (self.home - np.asarray(self.inner.home)[self.index]) / self.inner.scale
 
-    def hand_over(self, actor: torch.nn.Module) -> None:
-        """Release the lock with the actor's outputs for the held joints set to home."""
+    def hand_over(self, actor: torch.nn.Module, std: float | None = None) -> None:
+        """Release the lock with the actor's outputs for the held joints set to home and, given
+        ``std``, their exploration noise set to it (a narrower search from home than the other
+        joints' at the time)."""
         self.write_home(actor)
+        if std is not None:
+            with torch.no_grad():
+                actor.distribution.std_param[torch.as_tensor(self.index)] = std
         self.active = False
 
     @torch.no_grad()

@@ -203,7 +203,7 @@ class TeacherRunner(OnPolicyRunner):
         lock, until = self.env.action_map, self.train_cfg.lock_iterations
         if isinstance(lock, LockedActionMap) and lock.active and until is not None and it >= until:
             if it == until:  # the release itself (a run resumed past it had it already)
-                lock.hand_over(self.alg.actor)
+                lock.hand_over(self.alg.actor, self.train_cfg.lock_release_std)
             lock.active = False
             print(f"joint lock released at iteration {it}: {', '.join(self.train_cfg.lock_joints)}", flush=True)
 

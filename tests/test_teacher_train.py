@@ -283,7 +283,10 @@ def test_an_actor_exported_under_the_lock_holds_the_joints_at_home(tmp_path):
     from orca_lerobot.teacher.train import export
 
     thumb = ["thumb_abd", "thumb_mcp", "thumb_pip", "thumb_dip"]
-    runner = tiny_runner(tmp_path / "run", f"--lock_joints=[{','.join(thumb)}]")  # held for the whole run
+    runner = tiny_runner(
+        tmp_path / "run", f"--lock_joints=[{','.join(thumb)}]", "--eval_seconds=0.5"
+    )  # held throughout
+    runner.learn(num_learning_iterations=1)  # a trained actor, as a chunk's end exports it
     idx = [hand.joint_index(n) for n in thumb]
     other = [i for i in range(hand.NUM_JOINTS) if i not in idx]
     with torch.no_grad():

@@ -11,7 +11,6 @@ curriculum told the training's progress. It all hangs on rsl_rl's per-iteration 
 from __future__ import annotations
 
 import contextlib
-import copy
 import csv
 import dataclasses
 import io
@@ -31,7 +30,7 @@ from rsl_rl.utils.logger import Logger
 from orca_lerobot import hand
 from orca_lerobot.protocol import PROTOCOL, TRACKING_CELLS
 from orca_lerobot.rollout.action_space import ActionMap
-from orca_lerobot.rollout.rsl_rl_policy import RslRlPolicy, actor_model_cfg, export_policy
+from orca_lerobot.rollout.rsl_rl_policy import RslRlPolicy, actor_model_cfg, build_actor, export_policy
 from orca_lerobot.rollout.trials import format_metrics, run_trials, trial_sim_config
 from orca_lerobot.rollout.vecenv import ACTOR_GROUPS, OrcaVecEnv
 from orca_lerobot.teacher.checkpoint import CHECKPOINT, find_checkpoint, load_checkpoint, save_checkpoint
@@ -478,12 +477,16 @@ def continue_run(runner: TeacherRunner, folder: str | Path) -> None:
 def export(runner: TeacherRunner, out: Path) -> Path:
     """The actor as a PPO folder; a joint lock still holding is baked into a copy of it."""
     cfg = runner.train_cfg
-    actor, lock = runner.alg.get_policy(), runner.env.action_map
-    if isinstance(lock, LockedActionMap) and lock.active:
-        actor = copy.deepcopy(actor)
-        lock.write_home(actor)
     groups = runner.env.get_observations()
     dims = {k: int(groups[k].shape[-1]) for k in ACTOR_GROUPS[cfg.actor]}
+    p = cfg.ppo
+    model_cfg = actor_model_cfg(p.actor_hidden_dims, p.activation, p.init_std)
+    actor, lock = runner.alg.get_policy(), runner.env.action_map
+    if isinstance(lock, LockedActionMap) and lock.active:  # a copy (a trained actor's graph cannot deepcopy)
+        copied = build_actor(dims, cfg.actor, model_cfg)
+        copied.load_state_dict(actor.state_dict())
+        lock.write_home(copied)
+        actor = copied
     meta = {
         "iteration": runner.current_learning_iteration,
         "wall_minutes": round(runner.wall_minutes(), 2),
@@ -491,12 +494,4 @@ def export(runner: TeacherRunner, out: Path) -> Path:
         **runner.env.action_map.to_meta(),
         "train_config": json.loads(json.dumps(dataclasses.asdict(cfg), default=str)),
     }
-    p = cfg.ppo
-    return export_policy(
-        actor,
-        cfg.actor,
-        dims,
-        actor_model_cfg(p.actor_hidden_dims, p.activation, p.init_std),
-        out,
-        meta,
-    )
+    return export_policy(actor, cfg.actor, dims, model_cfg, out, meta)

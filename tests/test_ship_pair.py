@@ -11,11 +11,11 @@ from orca_lerobot.ship.pair import ship_pair
 from orca_lerobot.teacher.policy import export_random_actor
 
 
-def _run(root, name: str, direction: int, seed: int):
+def _run(root, name: str, direction: int, seed: int, **train):
     run = root / name
     export_random_actor(run / "policy", seed=seed)
     cfg = json.loads((run / "policy" / "config.json").read_text())
-    cfg["train_config"] = {"sim": {"task": {"command": {"random_sign": False, "direction": direction}}}}
+    cfg["train_config"] = {"sim": {"task": {"command": {"random_sign": False, "direction": direction}}}, **train}
     (run / "policy" / "config.json").write_text(json.dumps(cfg))
     (run / "learning_curve.csv").write_text(
         "iteration,wall_minutes,env_steps,eval_rpm,eval_rpm_neg,eval_rpm_45,eval_rpm_65,eval_dc,eval_dc_neg\n"
@@ -25,7 +25,13 @@ def _run(root, name: str, direction: int, seed: int):
 
 
 def test_two_runs_become_one_evaluated_pair(tmp_path):
-    pos, neg = _run(tmp_path, "pos_run", 1, 1), _run(tmp_path, "neg_run", -1, 2)
+    aids = {
+        "lock_joints": ["thumb_abd", "thumb_mcp"],
+        "lock_iterations": 826,
+        "lock_release_std": 0.1,
+        "finger_sweep": {"weight": 10.0, "fade_start": 600, "fade_end": 900},
+    }
+    pos, neg = _run(tmp_path, "pos_run", 1, 1), _run(tmp_path, "neg_run", -1, 2, **aids)
     out = ship_pair([neg, pos], tmp_path / "teacher", EvalProtocol(trials=1, seconds=0.5), tmp_path / "evals")
     assert isinstance(load_policy(out), DirectionPairPolicy)
     cells = json.loads((out / "eval.json").read_text())
@@ -33,6 +39,9 @@ def test_two_runs_become_one_evaluated_pair(tmp_path):
     assert cells["55mm_-z_1.5"]["cell"]["direction"] == "-z"
     card = (out / "README.md").read_text()
     assert "| 65mm | -1.5 |" in card and "| 55mm | +0.5 |" in card
+    # the card says what the -z run's training did beyond the task, and nothing for the +z one
+    assert "The -z specialist's training only: thumb_abd, thumb_mcp held at home until iteration 826" in card
+    assert "faded out over iterations 600-900" in card and "The +z specialist's training only" not in card
     assert (out / "learning_curve.png").stat().st_size > 1000
 
 

@@ -19,6 +19,28 @@ from orca_lerobot.protocol import PROTOCOL, EvalProtocol, target_protocols
 from orca_lerobot.rollout.load import check_finite_weights
 from orca_lerobot.rollout.rsl_rl_policy import PAIR_MEMBERS, export_pair
 
+# The config each specialist trains from (``--resume`` continues its run).
+CONFIGS = {"pos": "configs/teacher.yaml", "neg": "configs/teacher_neg_fingers.yaml"}
+
+
+def training_aids(run_dir: Path) -> str:
+    """What a run's training did beyond the task, from its exported config: the joint lock and the
+    finger-sweep shaping (both training only), or an empty string."""
+    cfg = json.loads((run_dir / "policy" / "config.json").read_text())["train_config"]
+    aids = []
+    if cfg.get("lock_joints"):
+        until = cfg.get("lock_iterations")
+        std = cfg.get("lock_release_std")
+        when = f"until iteration {until}" + (f", then explored at std {std}" if std else "") if until else "throughout"
+        aids.append(f"{', '.join(cfg['lock_joints'])} held at home {when} (teacher/joint_lock.py)")
+    sweep = cfg.get("finger_sweep") or {}
+    if float(sweep.get("weight", 0.0)) > 0:
+        aids.append(
+            f"a finger-sweep shaping term at weight {sweep['weight']:g}, faded out over iterations "
+            f"{sweep['fade_start']}-{sweep['fade_end']} (teacher/finger_sweep.py)"
+        )
+    return "; ".join(aids)
+
 
 def run_direction(run_dir: Path) -> str:
     """``pos`` or ``neg``: the sign a train-teacher run was trained on (its exported config)."""
@@ -101,7 +123,12 @@ def card(out: Path, runs: dict[str, Path], cells: dict, protocol: EvalProtocol) 
         f"(`pos`: {runs['pos']}, `neg`: {runs['neg']}); each env's action comes from the specialist of "
         "its command's sign (`orca_rsl_rl_pair`). Training: cubes 45-65 mm drawn per env, commands "
         "0.5-1.5 rad/s, domain randomization, the hand's command path (EMA, 0.3 rad/tick), 0-1 step "
-        "latency, random pushes (configs/teacher.yaml, configs/teacher_neg.yaml).",
+        f"latency, random pushes ({CONFIGS['pos']}, {CONFIGS['neg']}).",
+        *[
+            f"The {'+z' if sign == 'pos' else '-z'} specialist's training only: {aids}."
+            for sign in PAIR_MEMBERS
+            if (aids := training_aids(runs[sign]))
+        ],
         "",
         "![learning curves](learning_curve.png)",
         "",
@@ -124,8 +151,8 @@ def card(out: Path, runs: dict[str, Path], cells: dict, protocol: EvalProtocol) 
         f"{out} --cube C --speed S --direction D --trials {protocol.trials} --seconds {protocol.seconds:g} "
         f"--seed {protocol.seed} --json F` (cached in reports/evals/).",
         "",
-        "Continue training: `orca-lerobot train-teacher --config configs/teacher.yaml --resume` and "
-        "`orca-lerobot train-teacher --config configs/teacher_neg.yaml --resume`, then ship again.",
+        f"Continue training: `orca-lerobot train-teacher --config {CONFIGS['pos']} --resume` and "
+        f"`orca-lerobot train-teacher --config {CONFIGS['neg']} --resume`, then ship again.",
         "",
     ]
     return "\n".join(lines)

@@ -91,10 +91,13 @@ class TrainConfig:
     # Measured on -z from scratch (seed 8000), the thumb held: 0.06-0.14 RPM over 16 min, against
     # 8.2 at 2 min without the lock (reports/teacher_neg_experiments.md); the thumb's abduction alone held,
     # 0.02-0.05 RPM over 11 min; the thumb held under the first task's easier physics, 0.04-0.23 RPM
-    # over 25 min at two seeds. No shipped config uses it.
+    # over 25 min at two seeds. With finger_sweep as well, seed 8000 found a -z finger gait: the
+    # shipped -z (configs/teacher_neg_fingers.yaml).
     lock_joints: list[str] = field(default_factory=list)
     lock_iterations: int | None = None
     # The held joints' exploration std from the release on (None: the actor's std as it stands then).
+    # Measured on that gait's release: at the actor's 0.49 it fell to 0.6-3.1 RPM on the curve, at
+    # 0.1 it went on to 11.2 RPM under the protocol (reports/teacher_neg_experiments.md).
     lock_release_std: float | None = None
     # A slippery palm early in training, ramped to the model's friction (teacher/palm_friction.py;
     # training only: the evaluation's world is the model's). Measured on -z (seed 9000, 0.2 ramped

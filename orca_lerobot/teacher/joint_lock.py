@@ -16,7 +16,9 @@ wherever they pointed and the -z finger gait of seed 8000 (with ``finger_sweep``
 0.2 RPM on the curve at the release (reports/teacher_neg_experiments.md).
 
 Measured: with the thumb held, -z from scratch stayed at 0.06-0.14 RPM over 16 min (seed 8000;
-without the lock 8.2 RPM at 2 min); with ``finger_sweep`` as well, the fingers found a -z gait.
+without the lock 8.2 RPM at 2 min); with ``finger_sweep`` as well, the fingers found a -z gait,
+which kept going once released with the thumb's exploration std at 0.1 (``hand_over``'s ``std``):
+the shipped -z.
 """
 
 from __future__ import annotations

@@ -3,9 +3,10 @@
 #
 # The -z specialist of the general task; configs/teacher.yaml is its +z twin (with a random sign,
 # PPO on this budget learned one direction only, so the shipped teacher is the pair, picked by the
-# command's sign). The shipped -z is seed 8000 of this file, 48.5 min in two chunks. Every -z run
-# plateaus at 4-7 RPM on the curve: what was tried, with its runs and numbers, is in
-# reports/teacher_neg_experiments.md.
+# command's sign). The -z shipped until 2026-12-21 (a thumb gait) is seed 8000 of this file, 48.5
+# min in two chunks. Every -z run of it plateaus at 4-7 RPM on the curve: what was tried, with its
+# runs and numbers, is in reports/teacher_neg_experiments.md. The shipped -z, a finger gait, is
+# configs/teacher_neg_fingers.yaml: this file with the thumb held and a finger-sweep term.
 actor: teacher
 run_dir: runs/teacher_neg
 sim:
@@ -13,7 +14,7 @@ sim:
   cube_size_mm: 55
   cube_size_range_mm: [45, 65]  # drawn per env at each reset (the paper's cubes and all between)
   nthread: 1
-  seed: 8000  # the shipped -z (above)
+  seed: 8000  # the -z shipped before (above)
   task:
     max_step_rad: 0.3  # the hand's rate limit (OrcaHandConfig.max_step_rad), applied in training too
     latency_steps: 1  # readings 0-1 control step late, per episode

@@ -29,9 +29,10 @@ def training_aids(run_dir: Path) -> str:
     cfg = json.loads((run_dir / "policy" / "config.json").read_text())["train_config"]
     aids = []
     if cfg.get("lock_joints"):
-        until = cfg.get("lock_iterations")
-        std = cfg.get("lock_release_std")
-        when = f"until iteration {until}" + (f", then explored at std {std}" if std else "") if until else "throughout"
+        until, std = cfg.get("lock_iterations"), cfg.get("lock_release_std")
+        when = "throughout" if until is None else f"until iteration {until}"
+        if until is not None and std is not None:
+            when += f", then explored at std {std}"
         aids.append(f"{', '.join(cfg['lock_joints'])} held at home {when} (teacher/joint_lock.py)")
     sweep = cfg.get("finger_sweep") or {}
     if float(sweep.get("weight", 0.0)) > 0:

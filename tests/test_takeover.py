@@ -1,0 +1,59 @@
+"""scripts/takeover.py: the three arms differ only in whose action is executed, and the metrics
+count only the window after the switch."""
+
+import dataclasses
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orca_lerobot.constants import CONTROL_DT
+from orca_lerobot.protocol import PROTOCOL
+from orca_lerobot.rollout.load import load_policy
+
+ROOT = Path(__file__).resolve().parents[1]
+spec = importlib.util.spec_from_file_location("takeover", ROOT / "scripts" / "takeover.py")
+takeover = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(takeover)
+
+PROTO = dataclasses.replace(PROTOCOL, trials=2, seconds=2.0, direction="-z")
+
+
+class Frozen:
+    """A policy that repeats its first action: the hand holds still and the cube stops."""
+
+    def __init__(self, policy):
+        self.policy, self.actor, self.groups, self.hold = policy, policy.actor, policy.groups, None
+
+    def reset(self, ids=None):
+        self.hold = None
+
+    def act(self, groups, raw):
+        if self.hold is None:
+            self.hold = self.policy.act(groups, raw)
+        return self.hold
+
+
+def test_same_policy_gives_the_same_arms():
+    teacher = load_policy(ROOT / "policies" / "teacher")
+    switch = int(round(1.0 / CONTROL_DT))
+    arms = {arm: takeover.run_arm(teacher, teacher, PROTO, switch, arm, False) for arm in takeover.ARMS}
+    for k in takeover.METRICS:
+        np.testing.assert_array_equal(arms["takeover"][k], arms["teacher"][k])
+        np.testing.assert_array_equal(arms["takeover"][k], arms["student"][k])
+
+
+def test_metrics_count_only_after_the_switch():
+    teacher = load_policy(ROOT / "policies" / "teacher")
+    still = Frozen(load_policy(ROOT / "policies" / "teacher"))
+    switch = int(round(1.0 / CONTROL_DT))
+    arms = {arm: takeover.run_arm(teacher, still, PROTO, switch, arm, False) for arm in takeover.ARMS}
+    # the teacher turns for the first second, then holds still: the window sees only the holding
+    assert np.abs(arms["takeover"]["omega_z"]).max() < 0.2 * np.abs(arms["student"]["omega_z"]).mean()
+    assert np.all(np.isfinite(arms["takeover"]["cube_x_mm"]))
+
+
+def test_switch_outside_the_trial_is_refused():
+    with pytest.raises(SystemExit):
+        takeover.main(["--first", "a", "--then", "b", "--seconds", "10", "--switch", "10"])

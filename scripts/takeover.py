@@ -17,7 +17,7 @@ and a teacher's state stay current); only which action is executed differs. ``ta
 seeds (Wilcoxon signed-rank, rank-biserial r).
 
     python scripts/takeover.py --first outputs/distill/pt_joint/students/round2/checkpoints/last/pretrained_model \\
-        --then policies/teacher --cube 55 --direction=-z --json reports/takeover_round2_55_neg.json
+        --then policies/teacher --cube 55 --direction=-z --json reports/takeover/round2_55_neg.json
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ from orca_lerobot.constants import CONTROL_DT  # noqa: E402
 from orca_lerobot.eval.conditions import sim_config  # noqa: E402
 from orca_lerobot.eval.stats import bootstrap_ci, compare_paired  # noqa: E402
 from orca_lerobot.protocol import DIRECTIONS, PROTOCOL  # noqa: E402
-from orca_lerobot.rollout.load import load_policy  # noqa: E402
+from orca_lerobot.rollout.load import PolicyLoadError, load_policy  # noqa: E402
 from orca_lerobot.rollout.trials import check_actions, check_groups  # noqa: E402
 from orca_lerobot.rollout.vecenv import OrcaVecEnv  # noqa: E402
 from orca_lerobot.sim.metrics import strict_json  # noqa: E402
@@ -113,7 +113,10 @@ def main(argv: list[str] | None = None) -> None:
         seed=args.seed,
     )
     torch.set_num_threads(1)
-    first, then = load_policy(args.first), load_policy(args.then)
+    try:
+        first, then = load_policy(args.first), load_policy(args.then)
+    except PolicyLoadError as exc:
+        p.error(str(exc))
     switch_step = int(round(args.switch / CONTROL_DT))
     arms = {arm: run_arm(first, then, protocol, switch_step, arm, not args.no_progress) for arm in ARMS}
     result = summarize(arms)

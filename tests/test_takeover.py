@@ -57,3 +57,9 @@ def test_metrics_count_only_after_the_switch():
 def test_switch_outside_the_trial_is_refused():
     with pytest.raises(SystemExit):
         takeover.main(["--first", "a", "--then", "b", "--seconds", "10", "--switch", "10"])
+
+
+def test_a_missing_policy_is_named(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        takeover.main(["--first", str(tmp_path / "nope"), "--then", "policies/teacher"])
+    assert "nope" in capsys.readouterr().err

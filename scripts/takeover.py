@@ -10,9 +10,9 @@ counts the rotation metrics only after ``--switch`` seconds:
 - ``teacher``: the teacher acts throughout (the window a teacher reaches from its own states);
 - ``student``: the student acts throughout.
 
-Both policies see every observation from the trial's start in every arm (a PT student's history
-and a teacher's state stay current); only which action is executed differs. ``takeover`` close to
-``teacher``: the labels at the student's states lead back to the gait. ``takeover`` close to
+In the takeover arm both policies see every observation from the trial's start (a teacher with a
+history, such as a PT policy, has it current at the switch); the other two arms run one policy.
+``takeover`` close to ``teacher``: the labels at the student's states lead back to the gait. ``takeover`` close to
 ``student``: the teacher too is stuck there, and DAgger teaches the stall. Paired over the trial
 seeds (Wilcoxon signed-rank, rank-biserial r).
 
@@ -49,8 +49,8 @@ ARMS = ("takeover", "teacher", "student")
 
 
 def run_arm(first, then, protocol, switch_step: int, executed: str, progress: bool) -> dict[str, np.ndarray]:
-    """One arm: both policies act every step; ``executed`` picks whose action the hand gets
-    (``switch``: ``first`` before ``switch_step``, ``then`` after). The metrics restart at the switch;
+    """One arm: ``executed`` picks whose action the hand gets (``takeover``: ``first`` before
+    ``switch_step``, ``then`` after, both acting every step). The metrics restart at the switch;
     ``cube_x_mm`` is the cube's mean x offset from p* over the window (> 0: toward the fingertips,
     < 0: toward the wrist), where a stalled cube lies."""
     env = OrcaVecEnv(sim_config(protocol))
@@ -63,8 +63,8 @@ def run_arm(first, then, protocol, switch_step: int, executed: str, progress: bo
     for step in tqdm(range(env.sim.max_steps), desc=executed, unit="step", disable=not progress, leave=False):
         if step == switch_step:
             sim.metrics.reset(everyone)
-        a_first = check_actions(first.act(groups, env.raw), step, "--first")
-        a_then = check_actions(then.act(groups, env.raw), step, "--then")
+        a_first = check_actions(first.act(groups, env.raw), step, "--first") if executed != "teacher" else None
+        a_then = check_actions(then.act(groups, env.raw), step, "--then") if executed != "student" else None
         use_then = executed == "teacher" or (executed == "takeover" and step >= switch_step)
         groups, _, _, _ = env.step(torch.as_tensor(a_then if use_then else a_first))
         if step >= switch_step:

@@ -384,3 +384,27 @@ def test_the_update_runs_in_bf16_autocast_unless_turned_off(tmp_path):
     weights = list(runner.alg.actor.parameters()) + list(runner.alg.critic.parameters())
     assert all(w.dtype == torch.float32 and torch.isfinite(w).all() for w in weights)
     assert not tiny_runner(tmp_path / "fp32", "--ppo.use_mixed_precision=false").alg.use_mixed_precision
+
+
+def test_the_actor_can_learn_at_its_own_rate_beside_the_critic(tmp_path):
+    """--ppo.actor_learning_rate: the actor's Adam group steps at its rate, the critic's at
+    learning_rate, through an update and a resume under another config's rates."""
+    import pytest
+
+    from orca_lerobot.teacher.config import PPOConfig
+
+    args = ("--ppo.schedule=fixed", "--ppo.learning_rate=1e-3", "--ppo.actor_learning_rate=1e-6")
+    runner = tiny_runner(tmp_path / "run", *args)
+    actor_before = [q.detach().clone() for q in runner.alg.actor.parameters()]
+    runner.learn(num_learning_iterations=1)
+    assert [g["lr"] for g in runner.alg.optimizer.param_groups] == [1e-6, 1e-3]
+    actor = zip(runner.alg.actor.parameters(), actor_before, strict=True)
+    actor_step = max(float((q.detach() - b).abs().max()) for q, b in actor)
+    assert 0 < actor_step < 1e-4  # Adam moves each weight by about its rate per step
+    runner.save()
+    rates = ("--ppo.schedule=fixed", "--ppo.learning_rate=5e-4", "--ppo.actor_learning_rate=2e-6")
+    resumed = tiny_runner(tmp_path / "run", *rates)
+    resumed.resume()
+    assert [g["lr"] for g in resumed.alg.optimizer.param_groups] == [2e-6, 5e-4]
+    with pytest.raises(ValueError, match="ppo.schedule=fixed"):
+        PPOConfig(actor_learning_rate=1e-6)

@@ -51,6 +51,23 @@ class PPOConfig:
     # against 48.5% in fp32; -z from scratch at seeds 8000 and 9000 learned as in fp32 (7.6 and 6.7
     # RPM on the curve at iteration 400, reached at 19 min instead of 24.5; reports/teacher_neg_experiments.md).
     use_mixed_precision: bool = True
+    # The actor's own learning rate, the critic keeping learning_rate (two Adam parameter groups).
+    # For a run from a shipped actor (init_from): after the critic warm-up, rsl_rl's adaptive
+    # schedule sits at its 1e-5 floor and the actor still fell apart within 50-120 iterations, twice
+    # (return 1,313 -> 592 and 1,072 -> 549; reports/teacher_neg_experiments.md). None: one rate for
+    # both, as rsl_rl. Needs schedule "fixed" (the adaptive one writes one rate into every group).
+    actor_learning_rate: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.actor_learning_rate is None:
+            return
+        if not 0.0 < self.actor_learning_rate < float("inf"):
+            raise ValueError(f"ppo.actor_learning_rate must be finite and > 0, got {self.actor_learning_rate}")
+        if self.schedule != "fixed":
+            raise ValueError(
+                f"ppo.actor_learning_rate needs ppo.schedule=fixed (got {self.schedule!r}): rsl_rl's "
+                "adaptive schedule sets one learning rate for the actor and the critic"
+            )
 
 
 @dataclass

@@ -182,6 +182,8 @@ class TeacherRunner(OnPolicyRunner):
         self.set_progress(self.current_learning_iteration)
         self.frozen_actor: dict[str, torch.Tensor] | None = None  # critic warm-up (freeze_actor)
         self.frozen_until = -1
+        if cfg.ppo.actor_learning_rate is not None:
+            self.alg.optimizer = split_optimizer(self.alg, cfg.ppo.actor_learning_rate, cfg.ppo.learning_rate)
 
     def freeze_actor(self, until: int) -> None:
         """Keep the actor as it is now through learning iteration ``until - 1``: each update's actor
@@ -342,6 +344,10 @@ class TeacherRunner(OnPolicyRunner):
             return None
         state = load_checkpoint(path)
         self.alg.load(state, None, strict=True)
+        ppo = self.train_cfg.ppo
+        if ppo.actor_learning_rate is not None:  # this config's rates, not the stored ones
+            actor_group, critic_group = self.alg.optimizer.param_groups
+            actor_group["lr"], critic_group["lr"] = ppo.actor_learning_rate, ppo.learning_rate
         self.current_learning_iteration = state["iter"] + 1
         self.set_progress(self.current_learning_iteration)
         info = state["infos"]
@@ -355,6 +361,16 @@ class TeacherRunner(OnPolicyRunner):
         self.env.camera.rng.bit_generator.state = info["camera_rng"]
         self.env.sim.reset_all()
         return path
+
+
+def split_optimizer(alg, actor_lr: float, critic_lr: float) -> torch.optim.Optimizer:
+    """rsl_rl's Adam over the actor and the critic, as two parameter groups with their own rates
+    (group 0 the actor, so that rsl_rl's ``learning_rate`` read from a checkpoint is the actor's)."""
+    actor = list(alg.actor.parameters())
+    own = {id(q) for q in actor}
+    critic = [q for q in alg.critic.parameters() if id(q) not in own]
+    groups = [{"params": actor, "lr": actor_lr}, {"params": critic, "lr": critic_lr}]
+    return type(alg.optimizer)(groups, lr=critic_lr)
 
 
 def upgrade_curve_columns(path: Path) -> None:

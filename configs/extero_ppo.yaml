@@ -1,5 +1,7 @@
 # Extero-PPO baseline: proprioception plus the object pose as a camera pipeline gives it (noise,
 # 2 control steps of latency, 10% lost frames: orca_lerobot/teacher/vecenv.py CameraPoseModel).
+# Continued 29 min more to the +z teacher's 134, the validation trials kept this file's 105-min
+# actor as the shipped one: reports/baseline_budget/README.md (the commands).
 actor: extero
 run_dir: runs/extero_ppo_general  # fine-tuned from the first-task Extero-PPO, as the +z teacher was
 sim:

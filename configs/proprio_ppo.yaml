@@ -1,5 +1,7 @@
 # Proprio-PPO baseline: the actor sees joint sensors (position, velocity), previous action and
 # command, and the goal; no object state. Critic as the teacher's (privileged). Same budget rules.
+# Continued 29 min more to the +z teacher's 134, the validation trials kept this file's 105-min
+# actor as the shipped one: reports/baseline_budget/README.md (the commands).
 actor: proprio
 run_dir: runs/proprio_ppo_general  # fine-tuned from the first-task Proprio-PPO, as the +z teacher was
 sim:

@@ -37,3 +37,35 @@ def test_mcap_config_parses():
 
     cfg = draccus.parse(config_class=McapIngestConfig, config_path=CONFIGS / "mcap_ingest.yaml", args=[])
     assert cfg.topics.joint_sensors and cfg.joint_name_map
+
+
+def test_a_cards_resume_command_rebuilds_the_runs_config():
+    """A run started with flags beside its file continues only with them (a two-group optimizer
+    does not load under the file's one rate): the card's command must carry every one back."""
+    import shlex
+
+    from orca_lerobot.cli import _parse
+    from orca_lerobot.teacher.config import TrainConfig
+    from orca_lerobot.teacher.resume_command import NOT_CARRIED, as_json, resume_command
+
+    config = "configs/teacher_neg_fingers.yaml"
+    flags = [
+        "--sim.seed=8400",
+        "--sim.task.reset_xy_jitter=0.015",
+        "--sim.cube_size_range_mm=[50,60]",
+        "--ppo.schedule=fixed",
+        "--ppo.actor_learning_rate=2e-6",
+        "--lock_joints=[thumb_abd,thumb_mcp]",
+        "--init_from=policies/teacher/neg",
+        "--wall_minutes=60",
+    ]
+    run = as_json(_parse(TrainConfig, config, flags))
+    command = resume_command(config, "runs/x", run)
+    argv = shlex.split(command)
+    assert argv[:4] == ["orca-lerobot", "train-teacher", "--config", config] and argv[-1] == "--resume"
+    assert not any(a.startswith(("--init_from", "--wall_minutes")) for a in argv)
+    rebuilt = as_json(_parse(TrainConfig, config, argv[4:-1]))
+    assert rebuilt["run_dir"] == "runs/x"
+    assert {k: v for k, v in rebuilt.items() if k not in NOT_CARRIED} == {
+        k: v for k, v in run.items() if k not in NOT_CARRIED
+    }

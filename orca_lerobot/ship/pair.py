@@ -18,6 +18,7 @@ from orca_lerobot.eval.stats import fmt_ci
 from orca_lerobot.protocol import PROTOCOL, EvalProtocol, target_protocols
 from orca_lerobot.rollout.load import check_finite_weights
 from orca_lerobot.rollout.rsl_rl_policy import PAIR_MEMBERS, export_pair
+from orca_lerobot.teacher.resume_command import resume_command
 
 # The config each specialist trains from (``--resume`` continues its run).
 CONFIGS = {"pos": "configs/teacher.yaml", "neg": "configs/teacher_neg_fingers.yaml"}
@@ -26,7 +27,7 @@ CONFIGS = {"pos": "configs/teacher.yaml", "neg": "configs/teacher_neg_fingers.ya
 def training_aids(run_dir: Path) -> str:
     """What a run's training did beyond the task, from its exported config: the joint lock and the
     finger-sweep shaping (both training only), or an empty string."""
-    cfg = json.loads((run_dir / "policy" / "config.json").read_text())["train_config"]
+    cfg = train_config(run_dir)
     aids = []
     if cfg.get("lock_joints"):
         until, std = cfg.get("lock_iterations"), cfg.get("lock_release_std")
@@ -43,10 +44,14 @@ def training_aids(run_dir: Path) -> str:
     return "; ".join(aids)
 
 
+def train_config(run_dir: Path) -> dict:
+    """A run's training config, as its export wrote it."""
+    return json.loads((run_dir / "policy" / "config.json").read_text())["train_config"]
+
+
 def run_direction(run_dir: Path) -> str:
     """``pos`` or ``neg``: the sign a train-teacher run was trained on (its exported config)."""
-    cfg = json.loads((run_dir / "policy" / "config.json").read_text())
-    command = cfg["train_config"]["sim"]["task"]["command"]
+    command = train_config(run_dir)["sim"]["task"]["command"]
     if command.get("random_sign"):
         raise ValueError(f"{run_dir}: trained with a random sign; a direction pair needs one run per sign")
     return "pos" if int(command.get("direction", 1)) > 0 else "neg"
@@ -152,8 +157,11 @@ def card(out: Path, runs: dict[str, Path], cells: dict, protocol: EvalProtocol) 
         f"{out} --cube C --speed S --direction D --trials {protocol.trials} --seconds {protocol.seconds:g} "
         f"--seed {protocol.seed} --json F` (cached in reports/evals/).",
         "",
-        f"Continue training: `orca-lerobot train-teacher --config {CONFIGS['pos']} --resume` and "
-        f"`orca-lerobot train-teacher --config {CONFIGS['neg']} --resume`, then ship again.",
+        "Continue training (each run's checkpoint is local state: `runs/` is out of git), then ship again:",
+        "",
+        "```bash",
+        *[resume_command(CONFIGS[sign], runs[sign], train_config(runs[sign])) for sign in PAIR_MEMBERS],
+        "```",
         "",
     ]
     return "\n".join(lines)

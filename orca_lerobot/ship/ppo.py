@@ -14,6 +14,7 @@ from orca_lerobot.protocol import PROTOCOL
 from orca_lerobot.rollout.load import check_finite_weights
 from orca_lerobot.ship.common import eval_commands, eval_section, evaluate_cubes, summary_line
 from orca_lerobot.student.train import last_pretrained
+from orca_lerobot.teacher.resume_command import resume_command
 
 TITLES = {"teacher": "Teacher (privileged PPO)", "proprio": "Proprio-PPO", "extero": "Extero-PPO"}
 CONFIGS = {
@@ -99,7 +100,7 @@ def card(out: Path, run_dir: Path, cfg: dict, results: dict, trials: int, second
         "",
         "```bash",
         *eval_commands(out, trials, seconds, seed),
-        f"orca-lerobot train-teacher --config {CONFIGS[actor]} --run_dir={run_dir} --resume  # continue training",
+        f"{resume_command(CONFIGS[actor], run_dir, tc)}  # continue training",
         "```",
         "",
         summary_line(results),

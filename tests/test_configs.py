@@ -45,8 +45,8 @@ def test_a_cards_resume_command_rebuilds_the_runs_config():
     import shlex
 
     from orca_lerobot.cli import _parse
-    from orca_lerobot.teacher.config import TrainConfig
-    from orca_lerobot.teacher.resume_command import NOT_CARRIED, as_json, resume_command
+    from orca_lerobot.teacher.config import TrainConfig, as_json
+    from orca_lerobot.teacher.resume_command import NOT_CARRIED, resume_command
 
     config = "configs/teacher_neg_fingers.yaml"
     flags = [

@@ -17,7 +17,9 @@ spec = importlib.util.spec_from_file_location("takeover", ROOT / "scripts" / "ta
 takeover = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(takeover)
 
-PROTO = dataclasses.replace(PROTOCOL, trials=2, seconds=2.0, direction="-z")
+# +z: the +z specialist turns the 55 mm cube steadily from the start (1.7-1.9 rad/s here), so a
+# window that wrongly began at step 0 would show its first second (about 10x the holding's).
+PROTO = dataclasses.replace(PROTOCOL, trials=2, seconds=2.0, direction="+z")
 
 
 class Frozen:

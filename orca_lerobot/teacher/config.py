@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import json
 from dataclasses import dataclass, field
 
 from orca_lerobot import hand
@@ -179,3 +180,8 @@ def reward_of(config: dict) -> tuple[RewardConfig, CurriculumConfig]:
     return RewardConfig(**task.get("reward", {})), CurriculumConfig(
         **{k: tuple(v) if k == "terms" else v for k, v in curriculum.items()}
     )
+
+
+def as_json(cfg: TrainConfig) -> dict:
+    """A config as a run exports it (``train_config`` in its policy's config.json)."""
+    return json.loads(json.dumps(dataclasses.asdict(cfg), default=str))

@@ -8,23 +8,17 @@ print this command from the run's exported config.
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import shlex
 from pathlib import Path
 
-from orca_lerobot.teacher.config import TrainConfig
+from orca_lerobot.teacher.config import TrainConfig, as_json
 
+REPO = Path(__file__).resolve().parents[2]
 # Not carried: run_dir is given apart; init_from would start a new critic warm-up counted from
 # what that folder holds now (a resume needs none: the checkpoint has the critic), and
 # critic_warmup_iterations acts only with it; wall_minutes is the next chunk's own budget.
-REPO = Path(__file__).resolve().parents[2]
 NOT_CARRIED = frozenset({"run_dir", "init_from", "critic_warmup_iterations", "wall_minutes"})
-
-
-def as_json(cfg: TrainConfig) -> dict:
-    """A config as its exported ``train_config`` (what ``teacher.train.export`` writes)."""
-    return json.loads(json.dumps(dataclasses.asdict(cfg), default=str))
 
 
 def _flat(d: dict, prefix: str = "") -> dict[str, object]:

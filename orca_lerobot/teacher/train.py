@@ -34,7 +34,7 @@ from orca_lerobot.rollout.rsl_rl_policy import RslRlPolicy, actor_model_cfg, bui
 from orca_lerobot.rollout.trials import format_metrics, run_trials, trial_sim_config
 from orca_lerobot.rollout.vecenv import ACTOR_GROUPS, OrcaVecEnv
 from orca_lerobot.teacher.checkpoint import CHECKPOINT, find_checkpoint, load_checkpoint, save_checkpoint
-from orca_lerobot.teacher.config import TrainConfig, reward_of
+from orca_lerobot.teacher.config import TrainConfig, as_json, reward_of
 from orca_lerobot.teacher.critic_obs import PHYSICS_GROUP, PhysicsCriticVecEnv
 from orca_lerobot.teacher.finger_sweep import with_finger_sweep
 from orca_lerobot.teacher.joint_lock import LockedActionMap
@@ -508,6 +508,6 @@ def export(runner: TeacherRunner, out: Path) -> Path:
         "wall_minutes": round(runner.wall_minutes(), 2),
         "env_steps": runner.env_steps_before + runner.logger.tot_timesteps,
         **runner.env.action_map.to_meta(),
-        "train_config": json.loads(json.dumps(dataclasses.asdict(cfg), default=str)),
+        "train_config": as_json(cfg),
     }
     return export_policy(actor, cfg.actor, dims, model_cfg, out, meta)

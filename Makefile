@@ -55,10 +55,10 @@ students: setup
 # on the target cells (reports/dagger.md; students trained longer in $(DISTILL)/longer join it);
 # each step resumes or reuses what it finished (a killed student is trained again). The students
 # go under $(DISTILL)/ (out of git) until the teacher meets its targets and they replace policies/.
-DISTILL := outputs/distill/pt_joint
+DISTILL := outputs/distill/pt_joint  # make distill DISTILL=DIR: the whole of it (the loop too) in DIR
 distill: setup
 	@start=$$(date +%s); \
-	$(PY) -m orca_lerobot.cli distill --config configs/distill/pt_joint.yaml && \
+	$(PY) -m orca_lerobot.cli distill --config configs/distill/pt_joint.yaml --out_dir=$(DISTILL) && \
 	{ test -f $(DISTILL)/policies/pt_joint/model.safetensors || \
 		$(PY) -m orca_lerobot.cli ship-policy --run $(DISTILL)/students/round2 --out $(DISTILL)/policies/pt_joint; } && \
 	$(PY) scripts/train_students.py --dataset-root $(DISTILL)/datasets/aggregate2 --repo-id local/distill_pt_joint_aggregate2 \

@@ -55,7 +55,8 @@ students: setup
 # on the target cells (reports/dagger.md; students trained longer in $(DISTILL)/longer join it);
 # each step resumes or reuses what it finished (a killed student is trained again). The students
 # go under $(DISTILL)/ (out of git) until the teacher meets its targets and they replace policies/.
-DISTILL := outputs/distill/pt_joint  # make distill DISTILL=DIR: the whole of it (the loop too) in DIR
+# make distill DISTILL=DIR does the whole of it (the loop too) in DIR.
+DISTILL := outputs/distill/pt_joint
 distill: setup
 	@start=$$(date +%s); \
 	$(PY) -m orca_lerobot.cli distill --config configs/distill/pt_joint.yaml --out_dir=$(DISTILL) && \

@@ -16,6 +16,7 @@ from pathlib import Path
 import draccus
 import torch
 
+from orca_lerobot.bf16 import native_bf16
 from orca_lerobot.teacher.config import TrainConfig
 from orca_lerobot.teacher.train import TeacherRunner, make_env
 
@@ -62,6 +63,7 @@ def main() -> None:
         "envs": r0.env.num_envs,
         "threads": 1,
         "iterations_each": args.rounds * args.iterations,
+        "cpu_native_bf16": native_bf16("cpu"),  # without it the "bf16" runner trains in fp32 too
     }
     for name, (_r, times) in runs.items():
         body = times[1:]  # the first iteration is torch's warm-up

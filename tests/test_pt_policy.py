@@ -221,6 +221,20 @@ def test_train_pt_fast_loader_same_outputs_layout(tiny_dataset, tmp_path):
     assert q.config.n_obs_steps == 3 and dataclasses.is_dataclass(q.config)
 
 
+def test_use_amp_autocasts_in_bf16_only_where_the_cpu_has_native_bf16(monkeypatch, capsys):
+    """configs/pt/budgets/cpu.yaml turns use_amp on for AMX; on a CPU that emulates bf16 (about 8x
+    slower, orca_lerobot/bf16.py) train-pt trains in fp32 and says so."""
+    from orca_lerobot import bf16
+    from orca_lerobot.student.train import autocast_dtype
+
+    cfg = PTConfig(use_amp=True, device="cpu")
+    monkeypatch.setattr(bf16, "native_bf16", lambda device: True)
+    assert autocast_dtype(cfg) == torch.bfloat16
+    monkeypatch.setattr(bf16, "native_bf16", lambda device: False)
+    assert autocast_dtype(cfg) is None and "bf16 autocast off" in capsys.readouterr().out
+    assert autocast_dtype(PTConfig(use_amp=False, device="cpu")) is None
+
+
 def test_a_missing_input_is_named():
     p = make()
     frame = random_frame(1)

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from orca_lerobot import bf16
 from orca_lerobot.teacher.checkpoint import CHECKPOINT, load_checkpoint
 
 CLI = str(Path(sys.executable).parent / "orca-lerobot")
@@ -375,15 +376,24 @@ def test_the_palm_friction_curriculum_follows_the_runs_iteration(tmp_path):
     assert tiny_runner(tmp_path / "off").palm is None  # off by default
 
 
-def test_the_update_runs_in_bf16_autocast_unless_turned_off(tmp_path):
+def test_the_update_runs_in_bf16_autocast_unless_turned_off(tmp_path, monkeypatch):
     """--ppo.use_mixed_precision reaches rsl_rl's PPO (on by default: the update's share of wall
     time is what the teacher issue bounds), and a bf16 update leaves the weights fp32 and finite."""
+    monkeypatch.setattr(bf16, "native_bf16", lambda device: True)
     runner = tiny_runner(tmp_path / "amp")
     assert runner.alg.use_mixed_precision
     runner.learn(num_learning_iterations=2)
     weights = list(runner.alg.actor.parameters()) + list(runner.alg.critic.parameters())
     assert all(w.dtype == torch.float32 and torch.isfinite(w).all() for w in weights)
     assert not tiny_runner(tmp_path / "fp32", "--ppo.use_mixed_precision=false").alg.use_mixed_precision
+
+
+def test_a_cpu_without_native_bf16_trains_the_teacher_in_fp32(tmp_path, monkeypatch, capsys):
+    """Emulated bf16 runs a PPO update about 8x slower than fp32 (orca_lerobot/bf16.py), so the
+    default must not turn it on there, and the run says so."""
+    monkeypatch.setattr(bf16, "native_bf16", lambda device: False)
+    assert not tiny_runner(tmp_path / "emulated").alg.use_mixed_precision
+    assert "bf16 autocast off" in capsys.readouterr().out
 
 
 def test_the_actor_can_learn_at_its_own_rate_beside_the_critic(tmp_path):

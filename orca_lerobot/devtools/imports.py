@@ -10,7 +10,7 @@ count too, since they are arrows all the same. The layers, top to bottom:
     data, robots, emulator,        datasets and MCAP; orca_hand / orca_twin; the emulated bus;
     teleoperators, policies, envs  the pt policy; lerobot-eval's env
     sim                            the task, model, sensors, randomization, batch, proxy
-    ground floor                   hand, command, protocol, schema, constants
+    ground floor                   hand, command, protocol, schema, constants, bf16
 
 A module not yet assigned to a layer is reported, so a new folder is placed on purpose.
 """
@@ -26,7 +26,7 @@ PACKAGE = "orca_lerobot"
 ROOT = Path(__file__).resolve().parents[1]
 
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("hand", "command", "protocol", "schema", "constants", "messages"),
+    ("hand", "command", "protocol", "schema", "constants", "messages", "bf16"),
     ("sim",),
     ("data", "robots", "emulator", "teleoperators", "policies", "envs"),
     ("rollout",),

@@ -39,6 +39,8 @@ from lerobot.utils.constants import (
 )
 from tqdm import tqdm
 
+from orca_lerobot.bf16 import use_bf16
+
 
 def last_checkpoint(run_dir: str | Path) -> Path:
     """``checkpoints/last`` of a train-pt (lerobot-train) output folder, by LeRobot's own names."""
@@ -68,12 +70,14 @@ def is_finished(run_dir: str | Path) -> bool:
 
 def autocast_dtype(policy_cfg) -> torch.dtype | None:
     """lerobot-train's rule: a policy's ``use_amp`` turns on the device's autocast dtype (bf16 on a
-    CPU, where AMX runs PT's training step 2.2-2.5x faster than fp32 here). Applied with
+    CPU, where AMX runs PT's training step 2.2-2.5x faster than fp32 here; fp32 on a CPU without
+    native bf16, ``orca_lerobot.bf16``). Applied with
     ``torch.autocast`` around LeRobot's ``update_policy`` rather than through the Accelerator,
     whose process-wide state cannot change precision between two in-process runs (demo, report)."""
-    if not getattr(policy_cfg, "use_amp", False):
+    device = torch.device(policy_cfg.device or "cpu")
+    if not use_bf16(getattr(policy_cfg, "use_amp", False), device, "train-pt"):
         return None
-    return torch.get_autocast_dtype(torch.device(policy_cfg.device or "cpu").type)
+    return torch.get_autocast_dtype(device.type)
 
 
 def resolve_delta_indices(policy_cfg, features: dict) -> dict[str, list[int]]:

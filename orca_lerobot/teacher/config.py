@@ -51,6 +51,7 @@ class PPOConfig:
     # envs): the update takes 0.42x the time, an iteration 0.72x, learning 28.5% of wall time
     # against 48.5% in fp32; -z from scratch at seeds 8000 and 9000 learned as in fp32 (7.6 and 6.7
     # RPM on the curve at iteration 400, reached at 19 min instead of 24.5; reports/teacher_neg_experiments.md).
+    # On a CPU without native bf16 (AMX, AVX512-BF16) the runner trains in fp32 instead (orca_lerobot/bf16.py).
     use_mixed_precision: bool = True
     # The actor's own learning rate, the critic keeping learning_rate (two Adam parameter groups).
     # For a run from a shipped actor (init_from): after the critic warm-up, rsl_rl's adaptive

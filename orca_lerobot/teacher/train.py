@@ -28,6 +28,7 @@ from rsl_rl.runners import OnPolicyRunner
 from rsl_rl.utils.logger import Logger
 
 from orca_lerobot import hand
+from orca_lerobot.bf16 import use_bf16
 from orca_lerobot.protocol import PROTOCOL, TRACKING_CELLS
 from orca_lerobot.rollout.action_space import ActionMap
 from orca_lerobot.rollout.rsl_rl_policy import RslRlPolicy, actor_model_cfg, build_actor, export_policy
@@ -124,7 +125,7 @@ def runner_cfg(cfg: TrainConfig) -> dict:
             "max_grad_norm": p.max_grad_norm,
             "schedule": p.schedule,
             "desired_kl": p.desired_kl,
-            "use_mixed_precision": p.use_mixed_precision,
+            "use_mixed_precision": use_bf16(p.use_mixed_precision, "cpu", "train-teacher"),
         },
         "logger": "tensorboard",
         "multi_gpu": None,

@@ -13,6 +13,10 @@
 # 45-66 mm with half of the draws from 60-66 mm (a focus range, commit e31c761, reverted: 45 mm fell 12.0 -> 4.7-7.2
 # RPM and 55 mm drops rose 0 -> 0.75-1.6 per 20 s in 26 min while 65 mm stayed at 2.7-3.6
 # (4.2 at the start)). One actor that keeps the small cubes and learns the large one was not found.
+# 2026-12-22, the actor at a fixed 3e-6 or 1e-5 (--ppo.schedule=fixed --ppo.actor_learning_rate=R,
+# 100-iteration critic warm-up), 55-68 or 45-68 mm, 640 iterations: on validation trials the 65 mm drops
+# halved (9.7 -> 3.8-4.7 a trial, RPM still under 3) and the 45 mm ones rose 0.4 -> 2.1-8.6
+# (reports/teacher_neg_experiments.md, last section). A slower actor does not remove the trade.
 actor: teacher
 run_dir: runs/teacher_pos_big
 init_from: runs/teacher_pos/policy  # the general +z teacher (configs/teacher.yaml)

@@ -15,8 +15,9 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q -e ".[dev]"
 	@touch $(STAMP)
 
+# One pytest worker per core, at most 4 (pytest-xdist): the suite is one process's work otherwise.
 test: setup
-	$(PY) -m pytest
+	$(PY) -m pytest -n auto --maxprocesses=4
 
 lint: setup
 	$(VENV)/bin/ruff check .

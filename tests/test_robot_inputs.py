@@ -12,7 +12,11 @@ from test_robot_orca_hand import action, calibration, make_robot, spy  # noqa: F
 from orca_lerobot.robots.validation import is_real_number
 
 
-@pytest.mark.parametrize("bad", ["0.5", True, np.bool_(False), None, [0.1], b"1", complex(1, 0), object()], ids=repr)
+@pytest.mark.parametrize(
+    "bad",
+    ["0.5", True, np.bool_(False), None, [0.1], b"1", complex(1, 0), object()],
+    ids=lambda v: "object()" if type(v) is object else repr(v),  # no address: pytest-xdist workers agree
+)
 def test_send_action_refuses_what_is_not_a_real_number_naming_the_joint(make_robot, monkeypatch, bad):  # noqa: F811
     robot = make_robot()
     robot.connect()

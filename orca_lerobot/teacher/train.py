@@ -41,6 +41,7 @@ from orca_lerobot.teacher.finger_sweep import with_finger_sweep
 from orca_lerobot.teacher.joint_lock import LockedActionMap
 from orca_lerobot.teacher.palm_friction import PalmFrictionCurriculum
 
+DEVICE = "cpu"  # the runner's device; MuJoCo steps on the CPU, and bf16 is decided for it (orca_lerobot/bf16.py)
 CURVE = "learning_curve.csv"
 CURVE_FIELDS = (
     "iteration",
@@ -125,7 +126,7 @@ def runner_cfg(cfg: TrainConfig) -> dict:
             "max_grad_norm": p.max_grad_norm,
             "schedule": p.schedule,
             "desired_kl": p.desired_kl,
-            "use_mixed_precision": use_bf16(p.use_mixed_precision, "cpu", "train-teacher"),
+            "use_mixed_precision": use_bf16(p.use_mixed_precision, DEVICE, "train-teacher"),
         },
         "logger": "tensorboard",
         "multi_gpu": None,
@@ -158,7 +159,7 @@ class TeacherRunner(OnPolicyRunner):
         self.train_cfg = cfg
         self.run_dir = Path(cfg.run_dir)
         self.run_dir.mkdir(parents=True, exist_ok=True)
-        super().__init__(env, runner_cfg(cfg), log_dir=str(self.run_dir / "tensorboard"), device="cpu")
+        super().__init__(env, runner_cfg(cfg), log_dir=str(self.run_dir / "tensorboard"), device=DEVICE)
         # the logger rsl_rl built, as our subclass (its buffers are still empty)
         self.logger = IterationLogger(
             log_dir=self.logger.log_dir,

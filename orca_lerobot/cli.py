@@ -162,11 +162,11 @@ def cmd_evaluate(args: argparse.Namespace, rest: list[str]) -> None:
 
 
 def cmd_compare(args: argparse.Namespace, rest: list[str]) -> None:
-    from orca_lerobot.eval.compare import METRICS, CompareError, load_record, report
+    from orca_lerobot.eval.compare import DERIVED, METRICS, CompareError, load_record, report
 
     try:
         a, b = load_record(args.a), load_record(args.b)
-        print(report(a, b, (args.a, args.b), tuple(args.metrics or METRICS)))
+        print(report(a, b, (args.a, args.b), tuple(args.metrics or METRICS + DERIVED)))
     except CompareError as exc:
         raise SystemExit(f"compare: {exc}") from None
 
@@ -322,7 +322,7 @@ def main(argv: list[str] | None = None) -> None:
     p = sub.add_parser("compare", help="two evaluations: means, difference, test, p-value and effect size")
     p.add_argument("a", metavar="A.json", help="an `evaluate --json` file or a reports/evals record")
     p.add_argument("b", metavar="B.json")
-    p.add_argument("--metrics", nargs="+", metavar="M", help="rpm ra dfsr dc omega_z (default: all)")
+    p.add_argument("--metrics", nargs="+", metavar="M", help="rpm ra dfsr dc omega_z tracking_error (default: all)")
     p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("ingest-mcap", help="ROS 2 MCAP bags of the real hand -> a LeRobot dataset (a bag an episode)")

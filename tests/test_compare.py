@@ -72,3 +72,17 @@ def test_bad_input_is_named_with_the_file_and_field(tmp_path):
     assert out.returncode != 0 and "missing.json: not a readable JSON evaluation" in out.stderr
     out = subprocess.run([CLI, "compare", str(good), str(good), "--metrics", "rpm"], capture_output=True, text=True)
     assert out.returncode == 0 and "paired by trial" in out.stdout and "| rpm | 4.50" in out.stdout
+
+
+def test_tracking_error_is_the_distance_from_the_command_and_a_policy_nearer_it_scores_lower():
+    rng = np.random.default_rng(1)
+    speed = 0.5
+    near, far = record([3.0] * 32, [0] * 32, speed=-speed), record([6.0] * 32, [0] * 32, speed=-speed)
+    near["per_trial"]["omega_z"] = list(speed + rng.normal(0.0, 0.05, 32))  # turning at the command
+    far["per_trial"]["omega_z"] = list(2 * speed + rng.normal(0.0, 0.05, 32))  # twice as fast: faster, not better
+    a, b, c = compare_records(near, far, ("tracking_error", "omega_z"))["tracking_error"]
+    assert a["mean"] < 0.06 and b["mean"] == pytest.approx(speed, abs=0.05)
+    assert c.p < 1e-5 and c.effect == pytest.approx(-1.0)  # A's error smaller on every paired trial
+    assert compare_records(near, far, ("omega_z",))["omega_z"][2].effect == pytest.approx(-1.0)
+    without = record([3.0] * 4, [0] * 4)  # no omega_z recorded: the derived metric is left out
+    assert "tracking_error" not in compare_records(without, without)

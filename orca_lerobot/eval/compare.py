@@ -4,7 +4,8 @@ with its interval, the test's p-value and the effect size (``orca-lerobot compar
 The protocol seeds trial i with seed + i, so two policies evaluated on the same cell, trials and
 seed met the same draws trial by trial: such records are paired (Wilcoxon signed-rank, matched-
 pairs r). Records of different protocols are independent samples (Mann-Whitney U, rank-biserial
-r). r > 0 means A's values are larger, which is better for RPM, RA, DFSR and omega_z, worse for DC.
+r). r > 0 means A's values are larger, which is better for RPM, RA, DFSR and omega_z, worse for DC
+and tracking_error.
 """
 
 from __future__ import annotations
@@ -15,6 +16,9 @@ from pathlib import Path
 from orca_lerobot.eval.cell import METRICS
 from orca_lerobot.eval.stats import Comparison, bootstrap_ci, compare, compare_paired, fmt_ci
 
+# Derived per trial from a record: tracking_error = |omega_z - |command||, rad/s (omega_z is signed
+# by the command), the quantity the tracking target bounds; smaller is better.
+DERIVED = ("tracking_error",)
 PAIRING_KEYS = ("cube_size_mm", "speed", "direction", "trials", "seconds", "seed", "world", "condition")
 
 
@@ -54,21 +58,34 @@ def paired(a: dict, b: dict) -> bool:
     return None not in pa.values() and pa == pb
 
 
-def compare_records(a: dict, b: dict, metrics: tuple[str, ...] = METRICS) -> dict[str, tuple[dict, dict, Comparison]]:
+def trial_values(rec: dict, metric: str) -> list | None:
+    """A metric's per-trial values, derived ones included; None where the record lacks them."""
+    if metric == "tracking_error":
+        omega, speed = rec["per_trial"].get("omega_z"), protocol_of(rec)["speed"]
+        if omega is None or speed is None:
+            return None
+        return [None if w is None else abs(w - speed) for w in omega]
+    return rec["per_trial"].get(metric)
+
+
+def compare_records(
+    a: dict, b: dict, metrics: tuple[str, ...] = METRICS + DERIVED
+) -> dict[str, tuple[dict, dict, Comparison]]:
     """{metric: (A's interval, B's interval, the comparison)} for the metrics both records hold."""
-    unknown = [m for m in metrics if m not in METRICS]
+    known = METRICS + DERIVED
+    unknown = [m for m in metrics if m not in known]
     if unknown:
-        raise CompareError(f"--metrics: unknown {', '.join(unknown)} (known: {' '.join(METRICS)})")
+        raise CompareError(f"--metrics: unknown {', '.join(unknown)} (known: {' '.join(known)})")
     test = compare_paired if paired(a, b) else compare
     out = {}
     for m in metrics:
-        if m in a["per_trial"] and m in b["per_trial"]:
-            xa, xb = a["per_trial"][m], b["per_trial"][m]
+        xa, xb = trial_values(a, m), trial_values(b, m)
+        if xa is not None and xb is not None:
             out[m] = (bootstrap_ci(xa).to_json(), bootstrap_ci(xb).to_json(), test(xa, xb))
     return out
 
 
-def report(a: dict, b: dict, names: tuple[str, str], metrics: tuple[str, ...] = METRICS) -> str:
+def report(a: dict, b: dict, names: tuple[str, str], metrics: tuple[str, ...] = METRICS + DERIVED) -> str:
     """The comparison as a markdown table with a line saying which test was used and why."""
     how = (
         "paired by trial (same cell, trials and seed): Wilcoxon signed-rank, matched-pairs r"

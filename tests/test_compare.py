@@ -84,5 +84,9 @@ def test_tracking_error_is_the_distance_from_the_command_and_a_policy_nearer_it_
     assert a["mean"] < 0.06 and b["mean"] == pytest.approx(speed, abs=0.05)
     assert c.p < 1e-5 and c.effect == pytest.approx(-1.0)  # A's error smaller on every paired trial
     assert compare_records(near, far, ("omega_z",))["omega_z"][2].effect == pytest.approx(-1.0)
+    cached = {"per_trial": near["per_trial"], "cell": {"cube_mm": 55.0, "speed": speed, "direction": "-z"},
+              "protocol": {"cube_size_mm": 55.0, "speed": 1.5, "direction": "+z", "trials": 32, "seconds": 60.0,
+                           "seed": 12345, "world": "sim", "condition": "command_-0.5"}}  # fmt: skip
+    assert compare_records(cached, cached, ("tracking_error",))["tracking_error"][0]["mean"] < 0.06  # vs 0.5, not 1.5
     without = record([3.0] * 4, [0] * 4)  # no omega_z recorded: the derived metric is left out
     assert "tracking_error" not in compare_records(without, without)

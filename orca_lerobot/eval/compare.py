@@ -61,7 +61,10 @@ def paired(a: dict, b: dict) -> bool:
 def trial_values(rec: dict, metric: str) -> list | None:
     """A metric's per-trial values, derived ones included; None where the record lacks them."""
     if metric == "tracking_error":
-        omega, speed = rec["per_trial"].get("omega_z"), protocol_of(rec)["speed"]
+        # the cell's speed is the command; a cache record's protocol keeps the grid's base speed
+        # and names a command condition (command_-0.5) beside it
+        speed = (rec.get("cell") or {}).get("speed", protocol_of(rec)["speed"])
+        omega = rec["per_trial"].get("omega_z")
         if omega is None or speed is None:
             return None
         return [None if w is None else abs(w - speed) for w in omega]

@@ -162,11 +162,11 @@ def cmd_evaluate(args: argparse.Namespace, rest: list[str]) -> None:
 
 
 def cmd_compare(args: argparse.Namespace, rest: list[str]) -> None:
-    from orca_lerobot.eval.compare import DERIVED, METRICS, CompareError, load_record, report
+    from orca_lerobot.eval.compare import COMPARABLE, CompareError, load_record, report
 
     try:
         a, b = load_record(args.a), load_record(args.b)
-        print(report(a, b, (args.a, args.b), tuple(args.metrics or METRICS + DERIVED)))
+        print(report(a, b, (args.a, args.b), tuple(args.metrics or COMPARABLE)))
     except CompareError as exc:
         raise SystemExit(f"compare: {exc}") from None
 

@@ -19,6 +19,7 @@ from orca_lerobot.eval.stats import Comparison, bootstrap_ci, compare, compare_p
 # Derived per trial from a record: tracking_error = |omega_z - |command||, rad/s (omega_z is signed
 # by the command), the quantity the tracking target bounds; smaller is better.
 DERIVED = ("tracking_error",)
+COMPARABLE = METRICS + DERIVED
 PAIRING_KEYS = ("cube_size_mm", "speed", "direction", "trials", "seconds", "seed", "world", "condition")
 
 
@@ -72,13 +73,12 @@ def trial_values(rec: dict, metric: str) -> list | None:
 
 
 def compare_records(
-    a: dict, b: dict, metrics: tuple[str, ...] = METRICS + DERIVED
+    a: dict, b: dict, metrics: tuple[str, ...] = COMPARABLE
 ) -> dict[str, tuple[dict, dict, Comparison]]:
     """{metric: (A's interval, B's interval, the comparison)} for the metrics both records hold."""
-    known = METRICS + DERIVED
-    unknown = [m for m in metrics if m not in known]
+    unknown = [m for m in metrics if m not in COMPARABLE]
     if unknown:
-        raise CompareError(f"--metrics: unknown {', '.join(unknown)} (known: {' '.join(known)})")
+        raise CompareError(f"--metrics: unknown {', '.join(unknown)} (known: {' '.join(COMPARABLE)})")
     test = compare_paired if paired(a, b) else compare
     out = {}
     for m in metrics:
@@ -88,7 +88,7 @@ def compare_records(
     return out
 
 
-def report(a: dict, b: dict, names: tuple[str, str], metrics: tuple[str, ...] = METRICS + DERIVED) -> str:
+def report(a: dict, b: dict, names: tuple[str, str], metrics: tuple[str, ...] = COMPARABLE) -> str:
     """The comparison as a markdown table with a line saying which test was used and why."""
     how = (
         "paired by trial (same cell, trials and seed): Wilcoxon signed-rank, matched-pairs r"

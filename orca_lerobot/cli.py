@@ -121,11 +121,14 @@ def cmd_ship_policy(args: argparse.Namespace, rest: list[str]) -> None:
     from orca_lerobot.ship.run import ShipConfig, ship
 
     cfg = _with_flags(
-        _parse(ShipConfig, args.config, rest), args, {k: k for k in ("run", "out", "trials", "seconds", "seed")}
+        _parse(ShipConfig, args.config, rest),
+        args,
+        {k: k for k in ("run", "out", "trials", "seconds", "seed", "large_run", "large_from_mm")},
     )
     if not cfg.run or not cfg.out:
         raise ValueError("ship-policy: --run and --out are required (flags or the config's run/out)")
-    print(f"shipped: {ship(cfg.run, cfg.out, trials=cfg.trials, seconds=cfg.seconds, seed=cfg.seed)}")
+    large = {"large_run": cfg.large_run, "large_from_mm": cfg.large_from_mm}
+    print(f"shipped: {ship(cfg.run, cfg.out, trials=cfg.trials, seconds=cfg.seconds, seed=cfg.seed, **large)}")
 
 
 EVALUATE_FLAGS = {
@@ -301,6 +304,8 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--trials", type=int, default=S, help=f"default {P.trials}")
     p.add_argument("--seconds", type=float, default=S, help=f"default {P.seconds:g}")
     p.add_argument("--seed", type=int, default=S, help=f"default {P.seed}")
+    p.add_argument("--large_run", default=S, help="with two --run: a third train-teacher run for the large cubes")
+    p.add_argument("--large_from_mm", type=float, default=S, help="the smallest cube --large_run takes (default 60)")
     p.set_defaults(func=cmd_ship_policy)
 
     p = sub.add_parser("evaluate", help="one cell of the protocol: RPM, RA, DFSR, DC, omega_z with 95%% intervals")

@@ -31,6 +31,11 @@ def target_position(cube_size_mm: float | np.ndarray | None) -> np.ndarray:
     return out
 
 
+def cube_size_from_target(target_z: float | np.ndarray) -> np.ndarray:
+    """The cube edge (mm) that ``target_position`` put at p*_z: a goal carries the cube's size."""
+    return 2000.0 * (np.asarray(target_z, dtype=float) - PALM_TOP_Z - RESTING_GAP)
+
+
 def goal_command(speed: np.ndarray, target: np.ndarray) -> np.ndarray:
     """(N,) signed speeds about +z and a (3,) or (N, 3) target to the (N, 6) goal [omega*, p*]."""
     speed = np.asarray(speed, dtype=float)

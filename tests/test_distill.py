@@ -37,7 +37,7 @@ TINY_TRAIN = [
 @pytest.fixture(scope="module")
 def pair_teacher(tmp_path_factory):
     """Two random-init specialists (+z, -z) behind one loader: the labeler picks by command sign."""
-    from orca_lerobot.rollout.rsl_rl_policy import export_pair
+    from orca_lerobot.rollout.pair_policy import export_pair
     from orca_lerobot.teacher.policy import export_random_actor
 
     tmp = tmp_path_factory.mktemp("pair")

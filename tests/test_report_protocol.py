@@ -175,7 +175,7 @@ def test_a_record_made_by_other_code_is_marked_stale(tmp_path, monkeypatch):
     folder = _fake_policy(tmp_path, "pt_motor_mlp")
     p = EvalProtocol(trials=4, seconds=2.0)
     cache.store(folder, p, {"per_trial": {"rpm": [1.0]}}, tmp_path / "evals")
-    monkeypatch.setattr(cache, "code_fingerprint", lambda: "changed-code")
+    monkeypatch.setattr(cache, "code_fingerprint", lambda kind=None: "changed-code")
     assert cache.load(folder, p, tmp_path / "evals") is None  # with weights: re-evaluated
     assert cache.find_by_name("pt_motor_mlp", p, tmp_path / "evals")["stale"] is True  # without: flagged
     assert cache.prune_stale(["someone_else"], tmp_path / "evals") == 0
@@ -192,7 +192,7 @@ def test_the_reconstruction_study_is_read_back_without_its_students(tmp_path, mo
     old = {**base, "object_total_mm": {"Transformer": [9.0]}}  # before records named their code
     now = {
         **base,
-        "code_fingerprint": cache.code_fingerprint(),
+        "code_fingerprint": cache.code_fingerprint("pt"),
         "created": 1.0,
         "object_total_mm": {"Transformer": [5.0]},
     }
@@ -205,7 +205,7 @@ def test_the_reconstruction_study_is_read_back_without_its_students(tmp_path, mo
     got = find_condition("pushes", p, models, tmp_path)
     assert got["object_total_mm"]["Transformer"] == [5.0] and got["stale"] is False
     assert find_condition("pushes", p, ["Transformer"], tmp_path) is None  # other models
-    monkeypatch.setattr(cache, "code_fingerprint", lambda: "changed-code")
+    monkeypatch.setattr(cache, "code_fingerprint", lambda kind=None: "changed-code")
     assert find_condition("pushes", p, models, tmp_path)["stale"] is True
 
 
@@ -232,3 +232,31 @@ def test_the_runner_evaluates_nothing_the_cache_holds(tmp_path):
     assert "1 cells (1 cached, 0 to evaluate" in logs[0]
     full = runner.cell_cost_s(runner.Cell("x", str(folder), EvalProtocol()))
     assert full == runner.CELL_COST_S["pt"] + runner.CELL_OVERHEAD_S["pt"]
+
+
+def test_a_change_to_one_kinds_adapter_re_evaluates_that_kind_only(tmp_path, monkeypatch):
+    for rel in cache.CODE + tuple(f for files in cache.ADAPTERS.values() for f in files):
+        path = tmp_path / rel
+        if path.suffix in (".py", ".yaml"):
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(f"# {rel}\n")
+        else:  # a package: one module in it
+            path.mkdir(parents=True, exist_ok=True)
+            (path / "module.py").write_text(f"# {rel}\n")
+    monkeypatch.setattr(cache, "ROOT", tmp_path)
+
+    def prints() -> dict:
+        cache.code_fingerprint.cache_clear()
+        return {k: cache.code_fingerprint(k) for k in (*cache.ADAPTERS, None)}
+
+    try:
+        before = prints()
+        assert len(set(before.values())) == len(before)  # every kind has its own
+        (tmp_path / "orca_lerobot/rollout/pair_policy.py").write_text("# a size router\n")
+        after = prints()
+        assert after["orca_rsl_rl_pair"] != before["orca_rsl_rl_pair"]
+        assert all(after[k] == before[k] for k in ("orca_rsl_rl_mlp", "pt", None))
+        (tmp_path / "orca_lerobot/sim/module.py").write_text("# other physics\n")
+        assert all(v != after[k] for k, v in prints().items())  # the physics: every record
+    finally:
+        cache.code_fingerprint.cache_clear()  # the real tree's prints for the tests after this one

@@ -6,7 +6,7 @@ import pytest
 
 from orca_lerobot.protocol import TARGET_CELLS, TRACKING_CELLS, EvalProtocol
 from orca_lerobot.rollout.load import load_policy
-from orca_lerobot.rollout.rsl_rl_policy import DirectionPairPolicy
+from orca_lerobot.rollout.pair_policy import DirectionPairPolicy
 from orca_lerobot.ship.pair import ship_pair
 from orca_lerobot.teacher.policy import export_random_actor
 
@@ -50,3 +50,20 @@ def test_two_runs_of_one_sign_are_refused(tmp_path):
     with pytest.raises(ValueError, match="one \\+z and one -z"):
         ship_pair([a, b], tmp_path / "teacher", EvalProtocol(trials=1, seconds=0.5), tmp_path / "evals")
     assert not (tmp_path / "teacher").exists()
+
+
+def test_a_large_cube_run_joins_the_pair_for_its_sign(tmp_path):
+    pos, neg, big = _run(tmp_path, "pos_run", 1, 1), _run(tmp_path, "neg_run", -1, 2), _run(tmp_path, "big", 1, 3)
+    cfg = json.loads((big / "policy" / "config.json").read_text())
+    cfg["train_config"]["sim"]["cube_size_range_mm"] = [58, 68]
+    (big / "policy" / "config.json").write_text(json.dumps(cfg))
+    p = EvalProtocol(trials=1, seconds=0.5)
+    out = ship_pair([pos, neg], tmp_path / "teacher", p, tmp_path / "evals", large=(big, 60))
+    policy = load_policy(out)
+    assert policy.min_cube_mm == {"pos": 0.0, "neg": 0.0, "pos_large": 60.0}
+    assert json.loads((out / "config.json").read_text())["runs"]["pos_large"] == str(big)
+    card = (out / "README.md").read_text()
+    assert "Cubes from 60 mm with a +z command go to a third actor, `pos_large`" in card
+    assert "trained on 58-68 mm cubes" in card and "--run_dir=" + str(big) in card
+    with pytest.raises(ValueError, match="large_from_mm"):
+        ship_pair([pos, neg], tmp_path / "t2", p, tmp_path / "evals", large=(big, 0))

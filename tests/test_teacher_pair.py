@@ -9,7 +9,8 @@ import torch
 from orca_lerobot.eval.evaluate import evaluate_policy
 from orca_lerobot.protocol import EvalProtocol
 from orca_lerobot.rollout.load import PolicyLoadError, load_policy
-from orca_lerobot.rollout.rsl_rl_policy import DirectionPairPolicy, RslRlPolicy, export_pair
+from orca_lerobot.rollout.pair_policy import DirectionPairPolicy, export_pair
+from orca_lerobot.rollout.rsl_rl_policy import RslRlPolicy
 from orca_lerobot.rollout.vecenv import OrcaVecEnv
 from orca_lerobot.sim.batch import SimConfig
 from orca_lerobot.teacher.policy import export_random_actor
@@ -57,3 +58,30 @@ def test_a_damaged_member_is_named(pair, tmp_path):
         load_policy(bad)
     cfg = json.loads((bad / "config.json").read_text())
     assert cfg["members"] == {"pos": 1.0, "neg": -1.0}
+
+
+def test_a_large_cube_member_takes_its_sign_from_its_floor_up(pair, tmp_path):
+    from orca_lerobot.constants import goal_command, target_position
+
+    _, pos, neg = pair
+    big = export_random_actor(tmp_path / "big_src", seed=3)
+    path = export_pair(pos, neg, tmp_path / "teacher", {}, large={"pos_large": (big, 60.0)})
+    policy = load_policy(path)
+    goals = goal_command(np.array([1.5, 1.5, 1.5, -1.5, 0.5]), target_position(np.array([55, 59.9, 60, 65, 70])))
+    assert list(policy.route(goals)) == ["pos", "pos", "pos_large", "neg", "pos_large"]
+    env = OrcaVecEnv(SimConfig(num_envs=2, nthread=1, cube_size_mm=65))
+    env.sim.speed[:] = [1.0, -1.0]
+    env.refresh()
+    groups, raw = env.get_observations(), env.raw
+    a = policy.act(groups, raw)
+    np.testing.assert_allclose(a[0], RslRlPolicy.from_dir(big).act(groups)[0])
+    np.testing.assert_allclose(a[1], RslRlPolicy.from_dir(neg).act(groups)[1])
+    with pytest.raises(ValueError, match="pos_ or neg_"):
+        export_pair(pos, neg, tmp_path / "bad", {}, large={"up_large": (big, 60.0)})
+    members = {
+        name: RslRlPolicy.from_dir(src) for name, src in (("pos", pos), ("neg", neg), ("pos_a", big), ("pos_b", big))
+    }
+    with pytest.raises(ValueError, match="distinct floors"):
+        DirectionPairPolicy(
+            members, signs={"pos": 1.0, "neg": -1.0, "pos_a": 1.0, "pos_b": 1.0}, min_cube_mm={"pos_a": 60, "pos_b": 60}
+        )

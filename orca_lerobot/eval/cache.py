@@ -24,13 +24,12 @@ from orca_lerobot.protocol import EvalProtocol
 ROOT = Path(__file__).resolve().parents[2]
 CACHE_DIR = ROOT / "reports" / "evals"
 CARD_FILES = {"README.md", "eval.json", "learning_curve.csv", "learning_curve.png", "throughput.json"}
-# What an evaluation's numbers depend on besides the weights: the task and its constants, the
-# command path, the policy adapters and the pt policy's code, the grid. (Collection is not on the
-# path: changing it must not invalidate every result.)
+# What every evaluation's numbers depend on besides the weights: the task and its constants, the
+# command path, the rollout, the grid. (Collection is not on the path: changing it must not
+# invalidate every result.)
 CODE = (
     "orca_lerobot/sim",
     "orca_lerobot/rollout",
-    "orca_lerobot/policies",
     "orca_lerobot/command.py",
     "orca_lerobot/constants.py",
     "orca_lerobot/hand.py",
@@ -38,6 +37,13 @@ CODE = (
     "configs/eval/grid.yaml",
 )
 NOT_ON_THE_PATH = {"orca_lerobot/rollout/collect.py"}
+# The adapter each kind of policy (its config.json "type") runs on top of CODE, so that a change to
+# one kind's adapter re-evaluates that kind's records only.
+ADAPTERS = {
+    "orca_rsl_rl_mlp": ("orca_lerobot/rollout/rsl_rl_policy.py",),
+    "orca_rsl_rl_pair": ("orca_lerobot/rollout/rsl_rl_policy.py", "orca_lerobot/rollout/pair_policy.py"),
+    "pt": ("orca_lerobot/rollout/lerobot_policy.py", "orca_lerobot/policies"),
+}
 
 
 def fingerprint(policy_dir: str | Path) -> str:
@@ -49,18 +55,45 @@ def fingerprint(policy_dir: str | Path) -> str:
     return files_sha256(root, files)
 
 
+def policy_kind(policy_dir: str | Path) -> str:
+    """The kind of a policy folder (its config.json "type"), one of ``ADAPTERS``."""
+    cfg_file = Path(policy_dir) / "config.json"
+    try:
+        kind = json.loads(cfg_file.read_text()).get("type")
+    except (OSError, json.JSONDecodeError, AttributeError) as exc:
+        raise ValueError(f"{cfg_file}: no policy type to fingerprint its code by ({exc})") from exc
+    if kind not in ADAPTERS:
+        raise ValueError(f"{cfg_file}: policy type {kind!r} has no adapter in eval.cache.ADAPTERS")
+    return kind
+
+
+def _sources(rel: str) -> list[Path]:
+    path = ROOT / rel
+    return sorted(path.rglob("*.py")) if path.is_dir() else [path]
+
+
 @cache
-def code_fingerprint() -> str:
-    """sha256 of the source an evaluation runs (``CODE``): results depend on the physics."""
-    files = []
-    for rel in CODE:
-        path = ROOT / rel
-        files += [
-            p
-            for p in (sorted(path.rglob("*.py")) if path.is_dir() else [path])
-            if str(p.relative_to(ROOT)) not in NOT_ON_THE_PATH
-        ]
-    return files_sha256(ROOT, files)
+def code_fingerprint(kind: str | None = None) -> str:
+    """sha256 of the source an evaluation of ``kind`` runs: ``CODE`` less every adapter, then the
+    kind's own adapter (None: no policy, a scripted driver). Results depend on the physics."""
+    if kind is not None and kind not in ADAPTERS:
+        raise ValueError(f"unknown policy kind {kind!r}; known: {sorted(ADAPTERS)}")
+    adapters = {f for rels in ADAPTERS.values() for rel in rels for f in _sources(rel)}
+    common = [
+        f
+        for rel in CODE
+        for f in _sources(rel)
+        if f not in adapters and str(f.relative_to(ROOT)) not in NOT_ON_THE_PATH
+    ]
+    own = [f for rel in ADAPTERS.get(kind, ()) for f in _sources(rel)]
+    return files_sha256(ROOT, common + own)
+
+
+def is_current(record: dict, kind: str | None = None) -> bool:
+    """Whether the current code made the record (its own ``policy_kind`` unless ``kind`` is given);
+    a record that names no code or no kind is not."""
+    kind = kind or record.get("policy_kind")
+    return kind in ADAPTERS and record.get("code_fingerprint") == code_fingerprint(kind)
 
 
 def git_commit() -> str | None:
@@ -71,8 +104,8 @@ def git_commit() -> str | None:
     return out.stdout.strip() or None
 
 
-def cell_key(policy_fp: str, protocol: EvalProtocol) -> str:
-    return spec_key({"policy": policy_fp, "code": code_fingerprint(), **dataclasses.asdict(protocol)})
+def cell_key(policy_fp: str, protocol: EvalProtocol, kind: str) -> str:
+    return spec_key({"policy": policy_fp, "code": code_fingerprint(kind), **dataclasses.asdict(protocol)})
 
 
 def record_path(
@@ -81,9 +114,8 @@ def record_path(
     """``<cache_dir>/<name>/<condition>_<world>_<key>.json``; ``name`` defaults to the folder's name
     (the report's policy name, so its records stay findable after its weights leave the tree)."""
     name = name or Path(policy_dir).resolve().name
-    return (
-        cache_dir / name / f"{protocol.condition}_{protocol.world}_{cell_key(fingerprint(policy_dir), protocol)}.json"
-    )
+    key = cell_key(fingerprint(policy_dir), protocol, policy_kind(policy_dir))
+    return cache_dir / name / f"{protocol.condition}_{protocol.world}_{key}.json"
 
 
 def spec_key(spec: dict) -> str:
@@ -130,12 +162,13 @@ def find_by_name(name: str, protocol: EvalProtocol, cache_dir: Path = CACHE_DIR)
     return newest_current(hits)
 
 
-def newest_current(hits: list[dict]) -> dict | None:
+def newest_current(hits: list[dict], kind: str | None = None) -> dict | None:
     """Of the records that match a cell, the current code's if any, else any; the newest of those,
-    with ``"stale"`` saying whether other code made it (a record that names no code counts so)."""
+    with ``"stale"`` saying whether other code made it (a record that names no code counts so).
+    ``kind``: the policy kind the records are of, when they do not say (``is_current``)."""
     if not hits:
         return None
-    current = [r for r in hits if r.get("code_fingerprint") == code_fingerprint()]
+    current = [r for r in hits if is_current(r, kind)]
     best = max(current or hits, key=lambda r: r.get("created", 0))
     return {**best, "stale": not current}
 
@@ -176,8 +209,9 @@ def store(
         **result,
         "protocol": dataclasses.asdict(protocol),
         "policy_fingerprint": fingerprint(policy_dir),
+        "policy_kind": (kind := policy_kind(policy_dir)),
         "training": training(policy_dir),
-        "code_fingerprint": code_fingerprint(),
+        "code_fingerprint": code_fingerprint(kind),
         "git_commit": git_commit(),
         "created": round(time.time(), 1),
     }
@@ -192,7 +226,7 @@ def prune_stale(names: list[str], cache_dir: Path = CACHE_DIR) -> int:
     for name in names:
         for path in (cache_dir / name).glob("*.json"):
             rec = _read(path)
-            if rec is not None and rec.get("code_fingerprint") != code_fingerprint():
+            if rec is not None and not is_current(rec):
                 path.unlink()
                 removed += 1
     return removed

@@ -112,7 +112,7 @@ def find_condition(condition: str, protocol, models: list[str], cache_dir: str |
         rec = cache.read_record(path)
         if rec and rec.get("protocol") == want and rec.get("models") == list(models):
             hits.append(rec)
-    return cache.newest_current(hits)
+    return cache.newest_current(hits, "pt")
 
 
 def study_key(models: Mapping[str, Path], driver: Path | None, protocol, extra: dict) -> str:
@@ -123,7 +123,7 @@ def study_key(models: Mapping[str, Path], driver: Path | None, protocol, extra: 
     spec = {
         "models": {k: cache.fingerprint(v) for k, v in models.items()},
         "driver": cache.fingerprint(driver) if driver is not None else None,
-        "code": cache.code_fingerprint(),
+        "code": cache.code_fingerprint("pt"),
         **dataclasses.asdict(protocol),
         **extra,
     }
@@ -173,7 +173,7 @@ def run_condition(
     out = {
         "condition": condition,
         "protocol": dataclasses.asdict(protocol),
-        "code_fingerprint": cache.code_fingerprint(),
+        "code_fingerprint": cache.code_fingerprint("pt"),
         "created": time.time(),
         "models": list(models),
         "driver": str(drv) if drv else next(iter(models)),

@@ -211,7 +211,7 @@ def run_study(
         "seconds": seconds,
         "seed": seed,
         "speed": speed,
-        "code": cache.code_fingerprint(),
+        "code": cache.code_fingerprint(cache.policy_kind(policy_dir) if policy_dir else None),
     }
     path = Path(cache_dir) / "tracking" / f"{cache.spec_key(spec)}.json"
     out = Path(out_dir)

@@ -78,18 +78,15 @@ def resolve_policy_dir(path: str | Path) -> Path:
 
 def load_policy(path: str | Path) -> BatchPolicy:
     """A shipped PPO folder (config.json type orca_rsl_rl_mlp), a pair of direction specialists
-    (orca_rsl_rl_pair) or a LeRobot pretrained_model; a Hub repo id is fetched first."""
+    (orca_rsl_rl_pair, with its large-cube members if any) or a LeRobot pretrained_model; a Hub
+    repo id is fetched first."""
     path = resolve_policy_dir(path)
-    kind = read_policy_config(path).get("type")
-    from orca_lerobot.rollout.rsl_rl_policy import (
-        PAIR_KIND,
-        PAIR_MEMBERS,
-        POLICY_KIND,
-        DirectionPairPolicy,
-        RslRlPolicy,
-    )
+    cfg = read_policy_config(path)
+    kind = cfg.get("type")
+    from orca_lerobot.rollout.pair_policy import PAIR_KIND, PAIR_MEMBERS, DirectionPairPolicy
+    from orca_lerobot.rollout.rsl_rl_policy import POLICY_KIND, RslRlPolicy
 
-    for folder in [path] + ([path / m for m in PAIR_MEMBERS] if kind == PAIR_KIND else []):
+    for folder in [path] + ([path / m for m in cfg.get("members", PAIR_MEMBERS)] if kind == PAIR_KIND else []):
         check_policy_files(folder)
     try:
         if kind == POLICY_KIND:

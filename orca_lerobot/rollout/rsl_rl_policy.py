@@ -19,8 +19,6 @@ from orca_lerobot.rollout.action_space import ActionMap
 from orca_lerobot.rollout.vecenv import ACTOR_GROUPS
 
 POLICY_KIND = "orca_rsl_rl_mlp"
-PAIR_KIND = "orca_rsl_rl_pair"  # two direction specialists behind one loader
-PAIR_MEMBERS = {"pos": 1.0, "neg": -1.0}  # sub-folder -> the command sign it serves
 
 
 def actor_model_cfg(hidden_dims: list[int], activation: str, init_std: float) -> dict:
@@ -67,64 +65,6 @@ class RslRlPolicy:
     @torch.inference_mode()
     def act(self, groups: TensorDict, raw: dict[str, np.ndarray] | None = None) -> np.ndarray:
         return self.action_map.to_joint(self.model(groups).numpy())
-
-
-class DirectionPairPolicy:
-    """Two PPO specialists, one per command sign, as one policy: each env's action comes from the
-    specialist whose direction matches the sign of its commanded omega_z (the goal's 3rd entry).
-
-    This is the teacher of the general task where PPO on this budget learns one direction per run
-    (configs/teacher.yaml, configs/teacher_neg.yaml); students distil from it as from one teacher.
-    """
-
-    def __init__(self, members: dict[str, RslRlPolicy], meta: dict | None = None):
-        if set(members) != set(PAIR_MEMBERS):
-            raise ValueError(f"a direction pair needs members {sorted(PAIR_MEMBERS)}, got {sorted(members)}")
-        actors = {m.actor for m in members.values()}
-        if len(actors) != 1:
-            raise ValueError(f"the pair's members read different observations: {sorted(actors)}")
-        self.members = members
-        self.actor = actors.pop()
-        self.groups = ACTOR_GROUPS[self.actor]
-        self.meta = meta or {}
-
-    @classmethod
-    def from_dir(cls, path: str | Path) -> DirectionPairPolicy:
-        path = Path(path)
-        cfg = json.loads((path / "config.json").read_text())
-        if cfg.get("type") != PAIR_KIND:
-            raise ValueError(f"{path / 'config.json'}: 'type' is {cfg.get('type')!r}, expected {PAIR_KIND!r}")
-        return cls({name: RslRlPolicy.from_dir(path / name) for name in PAIR_MEMBERS}, cfg)
-
-    def reset(self, ids: np.ndarray | None = None) -> None:
-        """MLPs keep no state between steps."""
-
-    def act(self, groups: TensorDict, raw: dict[str, np.ndarray]) -> np.ndarray:
-        sign = np.where(np.asarray(raw["observation.goal"])[:, 2] < 0, -1.0, 1.0)
-        out = None
-        for name, member in self.members.items():
-            rows = sign == PAIR_MEMBERS[name]
-            if rows.any():
-                a = member.act(groups)
-                out = np.zeros_like(a) if out is None else out
-                out[rows] = a[rows]
-        return out
-
-
-def export_pair(pos: str | Path, neg: str | Path, out: str | Path, meta: dict) -> Path:
-    """``out/pos`` and ``out/neg`` copied from two shipped specialists, and the pair's config."""
-    import shutil
-
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    for name, src in (("pos", Path(pos)), ("neg", Path(neg))):
-        RslRlPolicy.from_dir(src)  # a member must load before it is shipped
-        dst = out / name
-        dst.mkdir(exist_ok=True)
-        for f in ("config.json", "model.safetensors"):
-            shutil.copy2(src / f, dst / f)
-    (out / "config.json").write_text(json.dumps({"type": PAIR_KIND, "members": PAIR_MEMBERS, **meta}, indent=2) + "\n")
-    return out
 
 
 def export_policy(

@@ -1,5 +1,5 @@
 """``orca-lerobot ship-policy --run POS_RUN --run NEG_RUN --out policies/teacher``: the general
-teacher as a pair of direction specialists (teacher.policy.DirectionPairPolicy), with its card.
+teacher as a pair of direction specialists (rollout.pair_policy.DirectionPairPolicy), with its card.
 
 The card holds only measured numbers: each cell of the teacher issue's targets under the
 evaluation protocol (32 trials x 60 s, seeds never trained on, 95% bootstrap intervals), both
@@ -17,11 +17,17 @@ from orca_lerobot.eval.cell import evaluate_cell
 from orca_lerobot.eval.stats import fmt_ci
 from orca_lerobot.protocol import PROTOCOL, EvalProtocol, target_protocols
 from orca_lerobot.rollout.load import check_finite_weights
-from orca_lerobot.rollout.rsl_rl_policy import PAIR_MEMBERS, export_pair
+from orca_lerobot.rollout.pair_policy import PAIR_MEMBERS, export_pair
 from orca_lerobot.teacher.resume_command import resume_command
 
 # The config each specialist trains from (``--resume`` continues its run).
-CONFIGS = {"pos": "configs/teacher.yaml", "neg": "configs/teacher_neg_fingers.yaml"}
+CONFIGS = {
+    "pos": "configs/teacher.yaml",
+    "neg": "configs/teacher_neg_fingers.yaml",
+    "pos_large": "configs/teacher_large_cubes.yaml",
+    "neg_large": "configs/teacher_neg_fingers.yaml",
+}
+SIGN_NAMES = {"pos": "+z", "neg": "-z"}
 
 
 def training_aids(run_dir: Path) -> str:
@@ -49,6 +55,13 @@ def train_config(run_dir: Path) -> dict:
     return json.loads((run_dir / "policy" / "config.json").read_text())["train_config"]
 
 
+def trained_sizes(run_dir: Path) -> str:
+    """The cube sizes a run trained on, from its exported config ("58-68 mm")."""
+    sim = train_config(run_dir).get("sim", {})
+    sizes = sim.get("cube_size_range_mm") or [sim.get("cube_size_mm", "?")]
+    return "-".join(f"{v:g}" if isinstance(v, int | float) else str(v) for v in sizes) + " mm"
+
+
 def run_direction(run_dir: Path) -> str:
     """``pos`` or ``neg``: the sign a train-teacher run was trained on (its exported config)."""
     command = train_config(run_dir)["sim"]["task"]["command"]
@@ -58,27 +71,40 @@ def run_direction(run_dir: Path) -> str:
 
 
 def ship_pair(
-    runs: list[str | Path], out: str | Path, protocol: EvalProtocol = PROTOCOL, cache_dir: Path = CACHE_DIR
+    runs: list[str | Path],
+    out: str | Path,
+    protocol: EvalProtocol = PROTOCOL,
+    cache_dir: Path = CACHE_DIR,
+    large: tuple[str | Path, float] | None = None,
 ) -> Path:
+    """``large``: a third train-teacher run and the smallest cube (mm) it takes, for its sign."""
     runs = [Path(r) for r in runs]
-    by_sign = {run_direction(r): r for r in runs}
-    if set(by_sign) != set(PAIR_MEMBERS):
+    by_member = {run_direction(r): r for r in runs}
+    if set(by_member) != set(PAIR_MEMBERS):
         raise ValueError(f"--run: need one +z and one -z train-teacher run, got {[str(r) for r in runs]}")
-    for r in runs:
+    floors = {}
+    if large is not None:
+        run, floor = Path(large[0]), float(large[1])
+        if not 0 < floor:
+            raise ValueError(f"--large_from_mm: the large-cube specialist's smallest cube must be > 0 mm, got {floor}")
+        name = f"{run_direction(run)}_large"
+        by_member[name], floors[name] = run, floor
+    for r in by_member.values():
         check_finite_weights(r / "policy")  # before anything is written at out
     out = Path(out)
-    meta = {"runs": {k: str(v) for k, v in by_sign.items()}}
-    export_pair(by_sign["pos"] / "policy", by_sign["neg"] / "policy", out, meta)
-    for sign, run in by_sign.items():
+    meta = {"runs": {k: str(v) for k, v in by_member.items()}}
+    extra = {name: (by_member[name] / "policy", floor) for name, floor in floors.items()}
+    export_pair(by_member["pos"] / "policy", by_member["neg"] / "policy", out, meta, large=extra or None)
+    for member, run in by_member.items():
         for f in ("learning_curve.csv", "throughput.json"):
             if (run / f).exists():
-                (out / sign / f).write_bytes((run / f).read_bytes())
-    plot_curves({s: out / s / "learning_curve.csv" for s in by_sign}, out / "learning_curve.png")
+                (out / member / f).write_bytes((run / f).read_bytes())
+    plot_curves({m: out / m / "learning_curve.csv" for m in by_member}, out / "learning_curve.png")
     cells = {
         key: evaluate_cell(out, p, progress=False, cache_dir=cache_dir) for key, p in target_protocols(protocol).items()
     }
     (out / "eval.json").write_text(json.dumps(cells, indent=1, allow_nan=False) + "\n")
-    (out / "README.md").write_text(card(out, by_sign, cells, protocol))
+    (out / "README.md").write_text(card(out, by_member, cells, protocol, floors))
     return out
 
 
@@ -90,21 +116,23 @@ def plot_curves(curves: dict[str, Path], png: Path) -> Path:
     import matplotlib.pyplot as plt
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.6))
-    for sign, path in curves.items():
+    for member, path in curves.items():
         if not path.exists():
             continue
+        sign = member.split("_")[0]
+        label = SIGN_NAMES[sign] + member[len(sign) :].replace("_", " ")
         rows = [r for r in csv.DictReader(path.open()) if r.get("eval_rpm")]
         t = [float(r["wall_minutes"]) for r in rows]
         own = "eval_rpm" if sign == "pos" else "eval_rpm_neg"
         for col, style, cube in ((own, "-", 55), ("eval_rpm_45", ":", 45), ("eval_rpm_65", "--", 65)):
             ys = [(float(r[col]) if r.get(col) else float("nan")) for r in rows]
-            a.plot(t, ys, style, label=f"{'+z' if sign == 'pos' else '-z'} {cube} mm")
+            a.plot(t, ys, style, label=f"{label} {cube} mm")
         general = [float(r["wall_minutes"]) for r in rows if r.get("eval_rpm_45")]
         if general and general[0] > t[0]:  # a run that continued an earlier task's run
             a.axvline(general[0], color="grey", lw=0.8)
             a.annotate("general task from here", (general[0], 0.5), fontsize=7, color="grey")
         dc = "eval_dc" if sign == "pos" else "eval_dc_neg"
-        b.plot(t, [(float(r[dc]) if r.get(dc) else float("nan")) for r in rows], label=f"{sign} 55 mm")
+        b.plot(t, [(float(r[dc]) if r.get(dc) else float("nan")) for r in rows], label=f"{label} 55 mm")
     a.set_xlabel("wall minutes (one CPU core each)")
     a.set_ylabel("eval RPM, own direction (8 x 20 s)")
     a.legend(fontsize=7)
@@ -121,7 +149,7 @@ def _cell(r: dict, key: str, digits: int = 2) -> str:
     return fmt_ci(r["ci95"][key], digits)
 
 
-def card(out: Path, runs: dict[str, Path], cells: dict, protocol: EvalProtocol) -> str:
+def card(out: Path, runs: dict[str, Path], cells: dict, protocol: EvalProtocol, floors: dict[str, float]) -> str:
     lines = [
         "# Teacher (privileged PPO): a pair of direction specialists, ORCA v1 cube rotation about z (MuJoCo)",
         "",
@@ -131,7 +159,13 @@ def card(out: Path, runs: dict[str, Path], cells: dict, protocol: EvalProtocol) 
         "0.5-1.5 rad/s, domain randomization, the hand's command path (EMA, 0.3 rad/tick), 0-1 step "
         f"latency, random pushes ({CONFIGS['pos']}, {CONFIGS['neg']}).",
         *[
-            f"The {'+z' if sign == 'pos' else '-z'} specialist's training only: {aids}."
+            f"Cubes from {floor:g} mm with a {SIGN_NAMES[name.split('_')[0]]} command go to a third actor, "
+            f"`{name}` ({runs[name]}, {CONFIGS[name]}, trained on {trained_sizes(runs[name])} cubes): the pair "
+            "routes each env by its goal's p*_z, which carries the cube's size."
+            for name, floor in floors.items()
+        ],
+        *[
+            f"The {SIGN_NAMES[sign]} specialist's training only: {aids}."
             for sign in PAIR_MEMBERS
             if (aids := training_aids(runs[sign]))
         ],
@@ -160,7 +194,7 @@ def card(out: Path, runs: dict[str, Path], cells: dict, protocol: EvalProtocol) 
         "Continue training (each run's checkpoint is local state: `runs/` is out of git), then ship again:",
         "",
         "```bash",
-        *[resume_command(CONFIGS[sign], runs[sign], train_config(runs[sign])) for sign in PAIR_MEMBERS],
+        *[resume_command(CONFIGS[m], run, train_config(run)) for m, run in runs.items()],
         "```",
         "",
     ]

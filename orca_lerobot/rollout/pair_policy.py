@@ -1,0 +1,128 @@
+"""The general teacher as one policy over several PPO specialists: one per command sign, and
+optionally more per sign for the larger cubes, each env routed by its goal.
+
+The goal [omega*, p*] carries both keys: the sign of omega*_z, and the cube's size through
+p*_z (``constants.target_position``). A teacher may read both (it is privileged); students
+distil from it as from one policy.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+from tensordict import TensorDict
+
+from orca_lerobot.constants import cube_size_from_target
+from orca_lerobot.rollout.rsl_rl_policy import RslRlPolicy
+from orca_lerobot.rollout.vecenv import ACTOR_GROUPS
+
+PAIR_KIND = "orca_rsl_rl_pair"  # direction specialists behind one loader
+PAIR_MEMBERS = {"pos": 1.0, "neg": -1.0}  # the members every pair has: sub-folder -> the command sign it serves
+GOAL = "observation.goal"
+
+
+class DirectionPairPolicy:
+    """PPO specialists as one policy: each env's action comes from the member of its command's sign
+    (the goal's 3rd entry) with the largest ``min_cube_mm`` not above its cube (the goal's p*_z);
+    ``pos`` and ``neg`` take every cube (``min_cube_mm`` 0).
+
+    PPO on this budget learns one direction per run (configs/teacher.yaml, configs/teacher_neg.yaml),
+    and a +z fine-tuned on the large cubes lost the small ones (configs/teacher_large_cubes.yaml), so
+    the general task's teacher is assembled from specialists.
+    """
+
+    def __init__(
+        self,
+        members: dict[str, RslRlPolicy],
+        meta: dict | None = None,
+        signs: dict[str, float] | None = None,
+        min_cube_mm: dict[str, float] | None = None,
+    ):
+        signs = dict(PAIR_MEMBERS if signs is None else signs)
+        if set(members) != set(signs) or not set(PAIR_MEMBERS) <= set(members):
+            need = sorted(PAIR_MEMBERS)
+            raise ValueError(f"a direction pair needs members {need}, each with a sign; got {sorted(members)}")
+        actors = {m.actor for m in members.values()}
+        if len(actors) != 1:
+            raise ValueError(f"the pair's members read different observations: {sorted(actors)}")
+        floors = {name: float((min_cube_mm or {}).get(name, 0.0)) for name in members}
+        for sign in (1.0, -1.0):
+            own = sorted(floors[n] for n in members if signs[n] == sign)
+            if own[0] != 0.0 or len(set(own)) != len(own):
+                raise ValueError(f"min_cube_mm {floors}: each sign needs one member for every cube and distinct floors")
+        self.members = members
+        self.signs = signs
+        self.min_cube_mm = floors
+        self.actor = actors.pop()
+        self.groups = ACTOR_GROUPS[self.actor]
+        self.meta = meta or {}
+
+    @classmethod
+    def from_dir(cls, path: str | Path) -> DirectionPairPolicy:
+        path = Path(path)
+        cfg = json.loads((path / "config.json").read_text())
+        if cfg.get("type") != PAIR_KIND:
+            raise ValueError(f"{path / 'config.json'}: 'type' is {cfg.get('type')!r}, expected {PAIR_KIND!r}")
+        signs = {name: float(s) for name, s in cfg.get("members", PAIR_MEMBERS).items()}
+        members = {name: RslRlPolicy.from_dir(path / name) for name in signs}
+        return cls(members, cfg, signs, cfg.get("min_cube_mm"))
+
+    def reset(self, ids: np.ndarray | None = None) -> None:
+        """MLPs keep no state between steps."""
+
+    def route(self, goal: np.ndarray) -> np.ndarray:
+        """(N,) the member name acting for each env of an (N, 6) goal."""
+        goal = np.asarray(goal)
+        sign = np.where(goal[:, 2] < 0, -1.0, 1.0)
+        cube = cube_size_from_target(goal[:, 5])
+        out = np.empty(len(goal), dtype=object)
+        # floors ascending: a larger floor that a cube reaches overrides a smaller one
+        for name in sorted(self.members, key=self.min_cube_mm.get):
+            out[(sign == self.signs[name]) & (cube >= self.min_cube_mm[name] - 1e-6)] = name
+        return out
+
+    def act(self, groups: TensorDict, raw: dict[str, np.ndarray]) -> np.ndarray:
+        who = self.route(raw[GOAL])
+        out = None
+        for name, member in self.members.items():
+            rows = who == name
+            if rows.any():
+                a = member.act(groups)
+                out = np.zeros_like(a) if out is None else out
+                out[rows] = a[rows]
+        return out
+
+
+def export_pair(
+    pos: str | Path,
+    neg: str | Path,
+    out: str | Path,
+    meta: dict,
+    large: dict[str, tuple[str | Path, float]] | None = None,
+) -> Path:
+    """``out/pos`` and ``out/neg`` copied from two shipped specialists, and the pair's config;
+    ``large``: more members, name -> (shipped specialist, the smallest cube it takes, mm), each of
+    the sign its name starts with (``pos_large``)."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    sources = {"pos": (Path(pos), 0.0), "neg": (Path(neg), 0.0)}
+    for name, (src, floor) in (large or {}).items():
+        prefix = name.split("_")[0]
+        if prefix not in PAIR_MEMBERS or name in PAIR_MEMBERS:
+            raise ValueError(f"a large-cube member's name starts with pos_ or neg_: got {name!r}")
+        sources[name] = (Path(src), float(floor))
+    for name, (src, _) in sources.items():
+        RslRlPolicy.from_dir(src)  # a member must load before it is shipped
+        dst = out / name
+        dst.mkdir(exist_ok=True)
+        for f in ("config.json", "model.safetensors"):
+            shutil.copy2(src / f, dst / f)
+    members = {name: PAIR_MEMBERS[name.split("_")[0]] for name in sources}
+    cfg = {"type": PAIR_KIND, "members": members}
+    if large:
+        cfg["min_cube_mm"] = {name: floor for name, (_, floor) in sources.items() if floor > 0}
+    (out / "config.json").write_text(json.dumps({**cfg, **meta}, indent=2) + "\n")
+    return out

@@ -304,8 +304,12 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--trials", type=int, default=S, help=f"default {P.trials}")
     p.add_argument("--seconds", type=float, default=S, help=f"default {P.seconds:g}")
     p.add_argument("--seed", type=int, default=S, help=f"default {P.seed}")
-    p.add_argument("--large_run", default=S, help="with two --run: a third train-teacher run for the large cubes")
-    p.add_argument("--large_from_mm", type=float, default=S, help="the smallest cube --large_run takes (default 60)")
+    p.add_argument(
+        "--large_run", action="append", default=S, help="with two --run: one more train-teacher run (repeatable)"
+    )
+    p.add_argument(
+        "--large_from_mm", action="append", type=float, default=S, help="the smallest cube each --large_run takes"
+    )
     p.set_defaults(func=cmd_ship_policy)
 
     p = sub.add_parser("evaluate", help="one cell of the protocol: RPM, RA, DFSR, DC, omega_z with 95%% intervals")

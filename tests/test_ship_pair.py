@@ -58,12 +58,14 @@ def test_a_large_cube_run_joins_the_pair_for_its_sign(tmp_path):
     cfg["train_config"]["sim"]["cube_size_range_mm"] = [58, 68]
     (big / "policy" / "config.json").write_text(json.dumps(cfg))
     p = EvalProtocol(trials=1, seconds=0.5)
-    out = ship_pair([pos, neg], tmp_path / "teacher", p, tmp_path / "evals", large=(big, 60))
+    out = ship_pair([pos, neg], tmp_path / "teacher", p, tmp_path / "evals", sized=[(big, 60)])
     policy = load_policy(out)
-    assert policy.min_cube_mm == {"pos": 0.0, "neg": 0.0, "pos_large": 60.0}
-    assert json.loads((out / "config.json").read_text())["runs"]["pos_large"] == str(big)
+    assert policy.min_cube_mm == {"pos": 0.0, "neg": 0.0, "pos_60mm": 60.0}
+    assert json.loads((out / "config.json").read_text())["runs"]["pos_60mm"] == str(big)
     card = (out / "README.md").read_text()
-    assert "Cubes from 60 mm with a +z command go to a third actor, `pos_large`" in card
+    assert "Cubes from 60 mm with a +z command go to another actor, `pos_60mm`" in card
     assert "trained on 58-68 mm cubes" in card and "--run_dir=" + str(big) in card
     with pytest.raises(ValueError, match="large_from_mm"):
-        ship_pair([pos, neg], tmp_path / "t2", p, tmp_path / "evals", large=(big, 0))
+        ship_pair([pos, neg], tmp_path / "t2", p, tmp_path / "evals", sized=[(big, 0)])
+    with pytest.raises(ValueError, match="two pos_60mm"):
+        ship_pair([pos, neg], tmp_path / "t3", p, tmp_path / "evals", sized=[(big, 60), (pos, 60)])

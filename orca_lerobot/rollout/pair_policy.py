@@ -105,7 +105,7 @@ def export_pair(
 ) -> Path:
     """``out/pos`` and ``out/neg`` copied from two shipped specialists, and the pair's config;
     ``large``: more members, name -> (shipped specialist, the smallest cube it takes, mm), each of
-    the sign its name starts with (``pos_large``)."""
+    the sign its name starts with (``pos_60mm``)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     sources = {"pos": (Path(pos), 0.0), "neg": (Path(neg), 0.0)}

@@ -21,12 +21,9 @@ from orca_lerobot.rollout.pair_policy import PAIR_MEMBERS, export_pair
 from orca_lerobot.teacher.resume_command import resume_command
 
 # The config each specialist trains from (``--resume`` continues its run).
-CONFIGS = {
-    "pos": "configs/teacher.yaml",
-    "neg": "configs/teacher_neg_fingers.yaml",
-    "pos_large": "configs/teacher_large_cubes.yaml",
-    "neg_large": "configs/teacher_neg_fingers.yaml",
-}
+# A resume command is the run's config relative to the file, so any file gives the right run.
+CONFIGS = {"pos": "configs/teacher.yaml", "neg": "configs/teacher_neg_fingers.yaml"}
+SIZE_CONFIG = "configs/teacher_large_cubes.yaml"  # the cube-size specialists' recipe
 SIGN_NAMES = {"pos": "+z", "neg": "-z"}
 
 
@@ -62,6 +59,11 @@ def trained_sizes(run_dir: Path) -> str:
     return "-".join(f"{v:g}" if isinstance(v, int | float) else str(v) for v in sizes) + " mm"
 
 
+def size_member(sign: str, floor_mm: float) -> str:
+    """The pair's sub-folder of a cube-size specialist: its sign and its smallest cube."""
+    return f"{sign}_{floor_mm:g}mm"
+
+
 def run_direction(run_dir: Path) -> str:
     """``pos`` or ``neg``: the sign a train-teacher run was trained on (its exported config)."""
     command = train_config(run_dir)["sim"]["task"]["command"]
@@ -75,20 +77,21 @@ def ship_pair(
     out: str | Path,
     protocol: EvalProtocol = PROTOCOL,
     cache_dir: Path = CACHE_DIR,
-    large: tuple[str | Path, float] | None = None,
+    sized: list[tuple[str | Path, float]] | None = None,
 ) -> Path:
-    """``large``: a third train-teacher run and the smallest cube (mm) it takes, for its sign."""
+    """``sized``: more train-teacher runs, each with the smallest cube (mm) it takes for its sign."""
     runs = [Path(r) for r in runs]
     by_member = {run_direction(r): r for r in runs}
     if set(by_member) != set(PAIR_MEMBERS):
         raise ValueError(f"--run: need one +z and one -z train-teacher run, got {[str(r) for r in runs]}")
     floors = {}
-    if large is not None:
-        run, floor = Path(large[0]), float(large[1])
-        if not 0 < floor:
-            raise ValueError(f"--large_from_mm: the large-cube specialist's smallest cube must be > 0 mm, got {floor}")
-        name = f"{run_direction(run)}_large"
-        by_member[name], floors[name] = run, floor
+    for run, floor in sized or []:
+        if not float(floor) > 0:
+            raise ValueError(f"--large_from_mm: a cube-size specialist's smallest cube must be > 0 mm, got {floor}")
+        name = size_member(run_direction(Path(run)), float(floor))
+        if name in floors:
+            raise ValueError(f"--large_run: two {name} specialists (one run per sign and floor)")
+        by_member[name], floors[name] = Path(run), float(floor)
     for r in by_member.values():
         check_finite_weights(r / "policy")  # before anything is written at out
     out = Path(out)
@@ -159,8 +162,8 @@ def card(out: Path, runs: dict[str, Path], cells: dict, protocol: EvalProtocol, 
         "0.5-1.5 rad/s, domain randomization, the hand's command path (EMA, 0.3 rad/tick), 0-1 step "
         f"latency, random pushes ({CONFIGS['pos']}, {CONFIGS['neg']}).",
         *[
-            f"Cubes from {floor:g} mm with a {SIGN_NAMES[name.split('_')[0]]} command go to a third actor, "
-            f"`{name}` ({runs[name]}, {CONFIGS[name]}, trained on {trained_sizes(runs[name])} cubes): the pair "
+            f"Cubes from {floor:g} mm with a {SIGN_NAMES[name.split('_')[0]]} command go to another actor, "
+            f"`{name}` ({runs[name]}, {SIZE_CONFIG}, trained on {trained_sizes(runs[name])} cubes): the pair "
             "routes each env by its goal's p*_z, which carries the cube's size."
             for name, floor in floors.items()
         ],
@@ -194,7 +197,7 @@ def card(out: Path, runs: dict[str, Path], cells: dict, protocol: EvalProtocol, 
         "Continue training (each run's checkpoint is local state: `runs/` is out of git), then ship again:",
         "",
         "```bash",
-        *[resume_command(CONFIGS[m], run, train_config(run)) for m, run in runs.items()],
+        *[resume_command(CONFIGS.get(m, SIZE_CONFIG), run, train_config(run)) for m, run in runs.items()],
         "```",
         "",
     ]

@@ -1,8 +1,8 @@
 """``orca-lerobot ship-policy``: a trained run (or two) into ``policies/<name>`` with its card.
 
 One ``--run``: a train-teacher run (ship.ppo) or a train-pt output folder (ship.pt); two: a +z and a
--z train-teacher run, shipped as the teacher pair (ship.pair), with ``--large_run`` a third one that
-takes its sign's cubes from ``--large_from_mm`` up.
+-z train-teacher run, shipped as the teacher pair (ship.pair), with each ``--large_run`` one more
+that takes its sign's cubes from its ``--large_from_mm`` up.
 """
 
 from __future__ import annotations
@@ -23,8 +23,8 @@ class ShipConfig:
 
     run: list[str] = field(default_factory=list)  # one run, or a +z and a -z train-teacher run
     out: str = ""  # e.g. policies/teacher
-    large_run: str = ""  # with a pair: a third run, the specialist of its sign for the large cubes
-    large_from_mm: float = 60.0  # the smallest cube the large-cube specialist takes
+    large_run: list[str] = field(default_factory=list)  # with a pair: more runs, each its sign's from a size up
+    large_from_mm: list[float] = field(default_factory=list)  # the smallest cube each large_run takes
     trials: int = PROTOCOL.trials
     seconds: float = PROTOCOL.seconds
     seed: int = PROTOCOL.seed
@@ -36,14 +36,16 @@ def ship(
     trials: int = PROTOCOL.trials,
     seconds: float = PROTOCOL.seconds,
     seed: int = PROTOCOL.seed,
-    large_run: str | Path = "",
-    large_from_mm: float = 60.0,
+    large_run: list[str | Path] = (),
+    large_from_mm: list[float] = (),
 ) -> Path:
     runs = [Path(runs)] if isinstance(runs, str | Path) else [Path(r) for r in runs]
     if large_run and len(runs) != 2:
-        raise ValueError("--large_run: a large-cube specialist joins a teacher pair (two --run)")
+        raise ValueError("--large_run: a cube-size specialist joins a teacher pair (two --run)")
+    if len(large_run) != len(large_from_mm):
+        raise ValueError(f"--large_run and --large_from_mm go in pairs: got {len(large_run)} and {len(large_from_mm)}")
     if len(runs) == 2:
-        return ship_pair(runs, out, large=(large_run, large_from_mm) if large_run else None)
+        return ship_pair(runs, out, sized=list(zip(large_run, large_from_mm, strict=True)))
     if len(runs) != 1:
         raise ValueError(f"--run: one run, or a +z and a -z run for the teacher pair; got {len(runs)}")
     if is_pt_run(runs[0]):

@@ -165,10 +165,10 @@ def cmd_evaluate(args: argparse.Namespace, rest: list[str]) -> None:
 
 
 def cmd_compare(args: argparse.Namespace, rest: list[str]) -> None:
-    from orca_lerobot.eval.compare import COMPARABLE, CompareError, load_record, report
+    from orca_lerobot.eval.compare import COMPARABLE, CompareError, load_pooled, report
 
     try:
-        a, b = load_record(args.a), load_record(args.b)
+        a, b = load_pooled(args.a), load_pooled(args.b)
         print(report(a, b, (args.a, args.b), tuple(args.metrics or COMPARABLE)))
     except CompareError as exc:
         raise SystemExit(f"compare: {exc}") from None
@@ -329,7 +329,11 @@ def main(argv: list[str] | None = None) -> None:
     p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser("compare", help="two evaluations: means, difference, test, p-value and effect size")
-    p.add_argument("a", metavar="A.json", help="an `evaluate --json` file or a reports/evals record")
+    p.add_argument(
+        "a",
+        metavar="A.json",
+        help="an `evaluate --json` file or a reports/evals record; A1.json,A2.json pools seed blocks",
+    )
     p.add_argument("b", metavar="B.json")
     p.add_argument("--metrics", nargs="+", metavar="M", help="rpm ra dfsr dc omega_z tracking_error (default: all)")
     p.set_defaults(func=cmd_compare)

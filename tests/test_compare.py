@@ -90,3 +90,29 @@ def test_tracking_error_is_the_distance_from_the_command_and_a_policy_nearer_it_
     assert compare_records(cached, cached, ("tracking_error",))["tracking_error"][0]["mean"] < 0.06  # vs 0.5, not 1.5
     without = record([3.0] * 4, [0] * 4)  # no omega_z recorded: the derived metric is left out
     assert "tracking_error" not in compare_records(without, without)
+
+
+def test_seed_blocks_pool_into_one_paired_side_and_a_block_of_another_cell_is_refused(tmp_path):
+    from orca_lerobot.eval.compare import load_pooled
+
+    rng = np.random.default_rng(1)
+    files = {}
+    for name, shift in (("a", 0.6), ("b", 0.0)):
+        for seed in (55555, 77777):
+            base = rng.uniform(2.0, 6.0, 16) if name == "a" else files[("a", seed)][1]
+            rec = record(base - shift, [0] * 16, seed=seed)
+            path = tmp_path / f"{name}_{seed}.json"
+            path.write_text(json.dumps(rec))
+            files[(name, seed)] = (path, base)
+    a = load_pooled(f"{files[('a', 55555)][0]},{files[('a', 77777)][0]}")
+    b = load_pooled(f"{files[('b', 55555)][0]},{files[('b', 77777)][0]}")
+    assert len(a["per_trial"]["rpm"]) == 32 and paired(a, b) and a["protocol"]["seed"] == "55555+77777"
+    c = compare_records(b, a)["rpm"][2]  # b is 0.6 RPM faster on each of the 32 pooled trials
+    assert c.n_a == 32 and c.p < 1e-5 and c.diff.mean == pytest.approx(0.6, abs=1e-6)
+    assert not paired(a, load_record(files[("b", 55555)][0]))  # a block against the pool is not paired
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps(record([1.0] * 16, [0] * 16, seed=88888, cube=65.0)))
+    with pytest.raises(CompareError, match="another cell"):
+        load_pooled(f"{files[('a', 55555)][0]},{other}")
+    with pytest.raises(CompareError, match="seed block twice"):
+        load_pooled(f"{files[('a', 55555)][0]},{files[('a', 55555)][0]}")

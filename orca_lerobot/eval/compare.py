@@ -6,6 +6,9 @@ seed met the same draws trial by trial: such records are paired (Wilcoxon signed
 pairs r). Records of different protocols are independent samples (Mann-Whitney U, rank-biserial
 r). r > 0 means A's values are larger, which is better for RPM, RA, DFSR and omega_z, worse for DC
 and tracking_error.
+
+A side may be several records of one cell at other seeds, comma-joined (``A1.json,A2.json``): their
+trials are pooled in that order, so two sides pooled from the same seed blocks stay paired.
 """
 
 from __future__ import annotations
@@ -38,6 +41,31 @@ def load_record(path: str | Path) -> dict:
     if not isinstance(per_trial, dict) or "rpm" not in per_trial:
         raise CompareError(f"{path}: no per_trial.rpm (write it with `orca-lerobot evaluate --json`)")
     return rec
+
+
+def load_pooled(paths: str) -> dict:
+    """One record, or the trials of several records of one cell at distinct seeds, comma-joined,
+    pooled in the order given (the seed becomes ``55555+77777``, the trials their sum)."""
+    recs = [(p, load_record(p)) for p in paths.split(",")]
+    if len(recs) == 1:
+        return recs[0][1]
+    cells = [{k: v for k, v in protocol_of(r).items() if k not in ("seed", "trials")} for _, r in recs]
+    for (path, _), cell in zip(recs[1:], cells[1:], strict=True):
+        if cell != cells[0]:
+            raise CompareError(f"{path}: another cell than {recs[0][0]} ({cell} vs {cells[0]}): not one cell to pool")
+    seeds = [protocol_of(r)["seed"] for _, r in recs]
+    if len(set(seeds)) != len(seeds):
+        raise CompareError(f"{paths}: a seed block twice ({seeds}): pooled trials must be distinct")
+    metrics = set.intersection(*(set(r["per_trial"]) for _, r in recs))
+    return {
+        "per_trial": {m: [v for _, r in recs for v in r["per_trial"][m]] for m in sorted(metrics)},
+        "cell": recs[0][1].get("cell"),
+        "protocol": {
+            **cells[0],
+            "seed": "+".join(str(s) for s in seeds),
+            "trials": sum(protocol_of(r)["trials"] or 0 for _, r in recs),
+        },
+    }
 
 
 def protocol_of(rec: dict) -> dict:

@@ -123,7 +123,8 @@ def plot_curves(curves: dict[str, Path], png: Path) -> Path:
         if not path.exists():
             continue
         sign = member.split("_")[0]
-        label = SIGN_NAMES[sign] + member[len(sign) :].replace("_", " ")
+        floor = member[len(sign) + 1 :].removesuffix("mm")  # pos_60mm: the +z from 60 mm
+        label = SIGN_NAMES[sign] + (f" (cubes from {floor} mm)" if floor else "")
         rows = [r for r in csv.DictReader(path.open()) if r.get("eval_rpm")]
         t = [float(r["wall_minutes"]) for r in rows]
         own = "eval_rpm" if sign == "pos" else "eval_rpm_neg"

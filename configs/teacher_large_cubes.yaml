@@ -17,6 +17,10 @@
 # 100-iteration critic warm-up), 55-68 or 45-68 mm, 640 iterations: on validation trials the 65 mm drops
 # halved (9.7 -> 3.8-4.7 a trial, RPM still under 3) and the 45 mm ones rose 0.4 -> 2.1-8.6
 # (reports/teacher_neg_experiments.md, last section). A slower actor does not remove the trade.
+# 2026-12-23, this file with the cubes from 58-68 mm (runs/pos_large_58_68, 83 min) as a size specialist
+# the teacher pair routes to (ship-policy --large_run): on fresh validation trials, 65 mm 1.77 -> 5.15 RPM
+# and 12.0 -> 7.9 drops a trial, but 63 mm drops 6.8 -> 8.1 (p = 0.33) and 60 mm 1.5 -> 7.1, so not shipped
+# (reports/teacher_neg_experiments.md, last section; its checkpoint is committed in runs/pos_large_58_68/).
 actor: teacher
 run_dir: runs/teacher_pos_big
 init_from: runs/teacher_pos/policy  # the general +z teacher (configs/teacher.yaml)

@@ -18,10 +18,10 @@ from tensordict import TensorDict
 from orca_lerobot.constants import cube_size_from_target
 from orca_lerobot.rollout.rsl_rl_policy import RslRlPolicy
 from orca_lerobot.rollout.vecenv import ACTOR_GROUPS
+from orca_lerobot.sim.observations import GOAL
 
 PAIR_KIND = "orca_rsl_rl_pair"  # direction specialists behind one loader
 PAIR_MEMBERS = {"pos": 1.0, "neg": -1.0}  # the members every pair has: sub-folder -> the command sign it serves
-GOAL = "observation.goal"
 
 
 class DirectionPairPolicy:

@@ -81,6 +81,10 @@ def test_a_large_cube_member_takes_its_sign_from_its_floor_up(pair, tmp_path):
     members = {
         name: RslRlPolicy.from_dir(src) for name, src in (("pos", pos), ("neg", neg), ("pos_a", big), ("pos_b", big))
     }
+    cfg = json.loads((path / "config.json").read_text())
+    (path / "config.json").write_text(json.dumps({**cfg, "members": {**cfg["members"], "pos_large": 2.0}}))
+    with pytest.raises(PolicyLoadError, match="sign is 1.0"):
+        load_policy(path)
     with pytest.raises(ValueError, match="distinct floors"):
         DirectionPairPolicy(
             members, signs={"pos": 1.0, "neg": -1.0, "pos_a": 1.0, "pos_b": 1.0}, min_cube_mm={"pos_a": 60, "pos_b": 60}

@@ -42,6 +42,8 @@ class DirectionPairPolicy:
         min_cube_mm: dict[str, float] | None = None,
     ):
         signs = dict(PAIR_MEMBERS if signs is None else signs)
+        if not set(signs.values()) <= {1.0, -1.0}:
+            raise ValueError(f"members {signs}: each member's sign is 1.0 (+z) or -1.0 (-z)")
         if set(members) != set(signs) or not set(PAIR_MEMBERS) <= set(members):
             need = sorted(PAIR_MEMBERS)
             raise ValueError(f"a direction pair needs members {need}, each with a sign; got {sorted(members)}")

@@ -102,7 +102,7 @@ def ship_pair(
         for f in ("learning_curve.csv", "throughput.json"):
             if (run / f).exists():
                 (out / member / f).write_bytes((run / f).read_bytes())
-    plot_curves({m: out / m / "learning_curve.csv" for m in by_member}, out / "learning_curve.png")
+    plot_curves({m: out / m / "learning_curve.csv" for m in by_member}, out / "learning_curve.png", floors)
     cells = {
         key: evaluate_cell(out, p, progress=False, cache_dir=cache_dir) for key, p in target_protocols(protocol).items()
     }
@@ -111,8 +111,9 @@ def ship_pair(
     return out
 
 
-def plot_curves(curves: dict[str, Path], png: Path) -> Path:
-    """Each specialist's evaluation RPM in its own direction (55, 45, 65 mm) and drops, by wall time."""
+def plot_curves(curves: dict[str, Path], png: Path, floors: dict[str, float] | None = None) -> Path:
+    """Each specialist's evaluation RPM in its own direction (55, 45, 65 mm) and drops, by wall time;
+    ``floors``: the smallest cube of each cube-size member, for its label."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -123,8 +124,8 @@ def plot_curves(curves: dict[str, Path], png: Path) -> Path:
         if not path.exists():
             continue
         sign = member.split("_")[0]
-        floor = member[len(sign) + 1 :].removesuffix("mm")  # pos_60mm: the +z from 60 mm
-        label = SIGN_NAMES[sign] + (f" (cubes from {floor} mm)" if floor else "")
+        floor = (floors or {}).get(member)
+        label = SIGN_NAMES[sign] + (f" (cubes from {floor:g} mm)" if floor else "")
         rows = [r for r in csv.DictReader(path.open()) if r.get("eval_rpm")]
         t = [float(r["wall_minutes"]) for r in rows]
         own = "eval_rpm" if sign == "pos" else "eval_rpm_neg"

@@ -20,7 +20,8 @@
 # 2026-12-23, this file with the cubes from 58-68 mm (runs/pos_large_58_68, 83 min) as a size specialist
 # the teacher pair routes to (ship-policy --large_run): on fresh validation trials, 65 mm 1.77 -> 5.15 RPM
 # and 12.0 -> 7.9 drops a trial, but 63 mm drops 6.8 -> 8.1 (p = 0.33) and 60 mm 1.5 -> 7.1, so not shipped
-# (reports/teacher_neg_experiments.md, last section; its checkpoint is committed in runs/pos_large_58_68/).
+# (reports/teacher_neg_experiments.md, last section; its export is in runs/pos_large_58_68/, runs/pos_large_cont
+# continues it).
 actor: teacher
 run_dir: runs/teacher_pos_big
 init_from: runs/teacher_pos/policy  # the general +z teacher (configs/teacher.yaml)

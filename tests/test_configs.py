@@ -55,6 +55,7 @@ def test_a_cards_resume_command_rebuilds_the_runs_config():
         "--sim.cube_size_range_mm=[50,60]",
         "--ppo.schedule=fixed",
         "--ppo.actor_learning_rate=2e-6",
+        "--sim.task.reward.scales={drop: -1000}",  # a dict field: draccus takes it whole, not by key
         "--lock_joints=[thumb_abd,thumb_mcp]",
         "--init_from=policies/teacher/neg",
         "--wall_minutes=60",

@@ -8,8 +8,11 @@ print this command from the run's exported config.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shlex
+import types
+import typing
 from pathlib import Path
 
 from orca_lerobot.teacher.config import TrainConfig, as_json
@@ -21,13 +24,30 @@ REPO = Path(__file__).resolve().parents[2]
 NOT_CARRIED = frozenset({"run_dir", "init_from", "critic_warmup_iterations", "wall_minutes"})
 
 
-def _flat(d: dict, prefix: str = "") -> dict[str, object]:
+def _dict_fields(cls: type, prefix: str = "") -> set[str]:
+    """Dotted names of the dict-valued fields (``sim.task.reward.scales``): draccus takes such a
+    field whole (``--sim.task.reward.scales={drop: -1000}``), not key by key."""
+    out: set[str] = set()
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        hint = hints[f.name]
+        union = typing.get_origin(hint) in (typing.Union, types.UnionType)
+        for t in typing.get_args(hint) if union else (hint,):
+            if dataclasses.is_dataclass(t):
+                out |= _dict_fields(t, f"{prefix}{f.name}.")
+            elif (typing.get_origin(t) or t) is dict:
+                out.add(prefix + f.name)
+    return out
+
+
+def _flat(d: dict, prefix: str = "", whole: frozenset[str] = frozenset()) -> dict[str, object]:
     out: dict[str, object] = {}
     for k, v in d.items():
-        if isinstance(v, dict) and v:
-            out.update(_flat(v, f"{prefix}{k}."))
+        key = f"{prefix}{k}"
+        if isinstance(v, dict) and v and key not in whole:
+            out.update(_flat(v, f"{key}.", whole))
         else:
-            out[f"{prefix}{k}"] = v
+            out[key] = v
     return out
 
 
@@ -45,8 +65,9 @@ def overrides(config_path: str | Path, train_config: dict) -> list[str]:
     path = Path(config_path)
     if not path.is_file():  # a card's path is relative to the repository
         path = REPO / path
-    base = _flat(as_json(draccus.parse(config_class=TrainConfig, config_path=str(path), args=[])))
-    run = _flat(train_config)
+    whole = frozenset(_dict_fields(TrainConfig))
+    base = _flat(as_json(draccus.parse(config_class=TrainConfig, config_path=str(path), args=[])), whole=whole)
+    run = _flat(train_config, whole=whole)
     flags = []
     for key, value in run.items():
         if key in NOT_CARRIED or key not in base or base[key] == value:

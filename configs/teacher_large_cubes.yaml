@@ -24,7 +24,7 @@
 # continues it).
 actor: teacher
 run_dir: runs/teacher_pos_big
-init_from: runs/teacher_pos/policy  # the general +z teacher (configs/teacher.yaml)
+init_from: policies/teacher/pos  # the general +z teacher (configs/teacher.yaml), as shipped: in every clone
 sim:
   num_envs: 256
   cube_size_mm: 55

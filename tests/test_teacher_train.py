@@ -323,7 +323,8 @@ def test_an_unknown_joint_to_lock_is_named():
 def test_a_run_from_a_shipped_actor_goes_on_with_its_clock_and_curve(tmp_path):
     """--init_from continues the folder's iteration count, wall time, env steps and learning curve
     (the card and the time to skill read off the whole training); the critic warm-up counts from
-    there, so the continuation's first iteration keeps the shipped actor."""
+    there, so the continuation's first iteration keeps the shipped actor, and a resume inside the
+    warm-up keeps holding it though the init_from folder is gone (runs/ is not in a clone)."""
     import shutil
 
     from safetensors.torch import load_file
@@ -336,15 +337,20 @@ def test_a_run_from_a_shipped_actor_goes_on_with_its_clock_and_curve(tmp_path):
     shutil.copyfile(donor.run_dir / CURVE, shipped / CURVE)
     before = json.loads((shipped / "config.json").read_text())
     run = tmp_path / "run"
-    r = subprocess.run(
-        [CLI, "train-teacher", f"--run_dir={run}", f"--init_from={shipped}", "--max_iterations=3"]
-        + ["--critic_warmup_iterations=1", *TINY],
-        capture_output=True,
-        text=True,
-        env={**os.environ, "OMP_NUM_THREADS": "1"},
-        timeout=240,
-    )
-    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+
+    def train(*args: str) -> subprocess.CompletedProcess:
+        argv = [CLI, "train-teacher", f"--run_dir={run}", f"--init_from={shipped}", "--critic_warmup_iterations=2"]
+        r = subprocess.run(
+            [*argv, *args, *TINY],
+            capture_output=True,
+            text=True,
+            env={**os.environ, "OMP_NUM_THREADS": "1"},
+            timeout=240,
+        )
+        assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+        return r
+
+    r = train("--max_iterations=3")
     assert re.findall(r"\] it (\d+) \|", r.stdout) == ["2"]
     after = json.loads((run / "policy" / "config.json").read_text())
     assert after["iteration"] == 2 and after["wall_minutes"] > before["wall_minutes"]
@@ -354,6 +360,11 @@ def test_a_run_from_a_shipped_actor_goes_on_with_its_clock_and_curve(tmp_path):
     # iteration 2 is the warm-up's (counted from the shipped iterations, not from 0): the actor held
     got, start = load_file(run / "policy" / "model.safetensors"), load_file(shipped / "model.safetensors")
     assert all(torch.equal(got[k], v) for k, v in start.items())
+    shutil.rmtree(shipped)
+    r = train("--max_iterations=4", "--resume")
+    assert "actor is held until iteration 4" in r.stdout
+    got = load_file(run / "policy" / "model.safetensors")
+    assert all(torch.equal(got[k], v) for k, v in start.items())  # iteration 3: still the warm-up's
 
 
 def test_the_palm_friction_curriculum_follows_the_runs_iteration(tmp_path):

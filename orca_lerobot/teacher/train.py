@@ -184,6 +184,9 @@ class TeacherRunner(OnPolicyRunner):
         self.set_progress(self.current_learning_iteration)
         self.frozen_actor: dict[str, torch.Tensor] | None = None  # critic warm-up (freeze_actor)
         self.frozen_until = -1
+        # where an --init_from run's critic warm-up ends; stored in the checkpoint, so that a resume
+        # needs the init_from folder no more (None: not known yet, or no warm-up)
+        self.warmup_until: int | None = None
         if cfg.ppo.actor_learning_rate is not None:
             self.alg.optimizer = split_optimizer(self.alg, cfg.ppo.actor_learning_rate, cfg.ppo.learning_rate)
 
@@ -317,6 +320,7 @@ class TeacherRunner(OnPolicyRunner):
             "env_rngs": [r.bit_generator.state for r in self.env.sim.rngs],
             "camera_rng": self.env.camera.rng.bit_generator.state,
             "config": json.dumps(dataclasses.asdict(self.train_cfg), default=str),
+            **({"warmup_until": self.warmup_until} if self.warmup_until is not None else {}),
             **(infos or {}),
         }
         out = save_checkpoint(state, Path(path) if path is not None else self.run_dir / CHECKPOINT)
@@ -356,6 +360,7 @@ class TeacherRunner(OnPolicyRunner):
         if "config" in info:
             self._note_reward_change(path, json.loads(info["config"]))
         self.wall_before = info["wall_minutes"]
+        self.warmup_until = info.get("warmup_until")  # absent in checkpoints before 2026-12-23
         self.env_steps_before = info["env_steps"]
         torch.set_rng_state(info["torch_rng"])
         for r, s in zip(self.env.sim.rngs, info["env_rngs"], strict=False):
@@ -426,9 +431,10 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         init_actor(runner, cfg.init_from)
         continue_run(runner, cfg.init_from)
     if cfg.init_from:
-        warmup_until = shipped_iterations(shipped_meta(cfg.init_from)) + cfg.critic_warmup_iterations
-        if runner.current_learning_iteration < warmup_until:
-            runner.freeze_actor(warmup_until)  # also when a chunk ended inside the warm-up
+        if runner.warmup_until is None:
+            runner.warmup_until = shipped_iterations(shipped_meta(cfg.init_from)) + cfg.critic_warmup_iterations
+        if runner.current_learning_iteration < runner.warmup_until:
+            runner.freeze_actor(runner.warmup_until)  # also when a chunk ended inside the warm-up
     env_only = measure_env_only(runner.env)
     (run_dir / "throughput.json").write_text(json.dumps({"env_only_steps_per_s": round(env_only)}) + "\n")
     print(f"env-only throughput: {env_only:.0f} env steps/s (random actions, no learning)", flush=True)

@@ -183,9 +183,8 @@ class TeacherRunner(OnPolicyRunner):
         self.palm = PalmFrictionCurriculum(palm, env.sim) if palm.friction is not None else None
         self.set_progress(self.current_learning_iteration)
         self.frozen_actor: dict[str, torch.Tensor] | None = None  # critic warm-up (freeze_actor)
-        self.frozen_until = -1
-        # where an --init_from run's critic warm-up ends; stored in the checkpoint, so that a resume
-        # needs the init_from folder no more (None: not known yet, or no warm-up)
+        # the iteration an --init_from run's critic warm-up ends at; stored in the checkpoint, so
+        # that a resume needs the init_from folder no more (None: not known yet, or no warm-up)
         self.warmup_until: int | None = None
         if cfg.ppo.actor_learning_rate is not None:
             self.alg.optimizer = split_optimizer(self.alg, cfg.ppo.actor_learning_rate, cfg.ppo.learning_rate)
@@ -194,7 +193,7 @@ class TeacherRunner(OnPolicyRunner):
         """Keep the actor as it is now through learning iteration ``until - 1``: each update's actor
         change is undone, so only the critic (and its optimizer state) learns."""
         self.frozen_actor = {k: v.detach().clone() for k, v in self.alg.actor.state_dict().items()}
-        self.frozen_until = until
+        self.warmup_until = until
         print(f"critic warm-up: the actor is held until iteration {until}", flush=True)
 
     def set_progress(self, it: int) -> None:
@@ -223,7 +222,7 @@ class TeacherRunner(OnPolicyRunner):
         cfg = self.train_cfg
         if self.frozen_actor is not None:
             self.alg.actor.load_state_dict(self.frozen_actor)  # undo this update's actor change
-            if it + 1 >= self.frozen_until:
+            if it + 1 >= self.warmup_until:
                 self.frozen_actor = None
         self.set_progress(it + 1)
         self.logger.writer.add_scalar("Curriculum/ramp_scale", cfg.sim.task.curriculum.ramp(it + 1), it)

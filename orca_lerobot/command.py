@@ -13,6 +13,14 @@ import numpy as np
 
 from orca_lerobot import hand
 
+# The command path's values, one place for the simulation (TaskConfig), the twin and the real hand
+# (OrcaHandConfig): the EMA coefficient (value ours) and the most a joint command may move per
+# control tick (rad). An evaluation without the rate limit is not the hand's: the +z teacher, trained
+# with it, dropped the 65 mm cube within 5 s of the start in 15 of 32 trials when its targets went
+# through unlimited (4.2 drops a trial; 0.03 with the limit).
+EMA_ALPHA = 0.8
+MAX_STEP_RAD = 0.3
+
 
 class CommandShaper:
     """``prev_action`` / ``prev_command`` are the observation's definitions: after a tick,

@@ -53,9 +53,27 @@ def test_the_rate_limit_binds_in_the_sim_as_on_the_hand():
     moved = np.abs(batch.applied - before)
     assert moved.max() == pytest.approx(0.3)
     assert np.all(batch.applied[:, H.WRIST_INDEX] == 0.0)
-    free = CubeRotationBatch(SimConfig(num_envs=2, nthread=1))
+    free = CubeRotationBatch(SimConfig(num_envs=2, nthread=1, task=T.TaskConfig(max_step_rad=None)))
     free.step(far)
     assert np.abs(free.applied - before).max() > 0.5  # None keeps the first teacher's task
+
+
+def test_an_evaluation_applies_the_hands_command_path(tmp_path):
+    """The protocol's simulation limits each tick's command as the real hand and the twin do (an
+    evaluation without the limit let the teacher fling the 65 mm cube that it holds on the hand)."""
+    from orca_lerobot.eval.conditions import sim_config
+    from orca_lerobot.protocol import EvalProtocol
+    from orca_lerobot.robots.orca_hand import OrcaHandConfig
+
+    cfg = sim_config(EvalProtocol(trials=2, cube_size_mm=65.0), nthread=1)
+    real = OrcaHandConfig()
+    twin = OrcaTwinConfig(id="t", calibration_dir=tmp_path)
+    assert cfg.task.max_step_rad == real.max_step_rad == twin.max_step_rad is not None
+    assert cfg.task.ema_alpha == real.ema_alpha and cfg.task.lock_wrist == real.hold_wrist_zero
+    batch = CubeRotationBatch(cfg)
+    before = batch.applied.copy()
+    batch.step(np.where(before < 0.5 * (H.ROM_LOW + H.ROM_HIGH), H.ROM_HIGH, H.ROM_LOW))
+    assert np.abs(batch.applied - before).max() == pytest.approx(real.max_step_rad)
 
 
 def test_the_shaper_restarts_single_rows_of_a_batch():

@@ -96,10 +96,7 @@ def test_state_layout_reaches_every_schema_key_with_its_names():
     np.testing.assert_array_equal(np.concatenate([split[k] for k in layout if k != "action"]), state)
 
 
-def test_config_ema_is_the_tasks_and_calibration_defaults_to_lerobots_dir(tmp_path):
-    from orca_lerobot.sim.task import TaskConfig
-
-    assert OrcaHandConfig().ema_alpha == TaskConfig().ema_alpha
+def test_calibration_defaults_to_lerobots_dir(tmp_path):
     robot = OrcaHand(OrcaHandConfig(id="left_one", calibration_dir=tmp_path, mock=True))
     assert robot.calibration_path == tmp_path / "left_one.yaml"
     assert "site-packages" not in str(robot.calibration_path)

@@ -11,6 +11,7 @@ import pytest
 from orca_lerobot.constants import CONTROL_DT
 from orca_lerobot.protocol import PROTOCOL
 from orca_lerobot.rollout.load import load_policy
+from orca_lerobot.sim.observations import PREV_COMMAND
 
 ROOT = Path(__file__).resolve().parents[1]
 spec = importlib.util.spec_from_file_location("takeover", ROOT / "scripts" / "takeover.py")
@@ -23,18 +24,18 @@ PROTO = dataclasses.replace(PROTOCOL, trials=2, seconds=2.0, direction="+z")
 
 
 class Frozen:
-    """A policy that repeats its first action: the hand holds still and the cube stops."""
+    """A policy that sends the command last sent: the hand holds still where it is and the cube
+    stops (repeating its first action instead sent the hand back home at the rate limit, turning the
+    cube on the way)."""
 
     def __init__(self, policy):
-        self.policy, self.actor, self.groups, self.hold = policy, policy.actor, policy.groups, None
+        self.actor, self.groups = policy.actor, policy.groups
 
     def reset(self, ids=None):
-        self.hold = None
+        pass
 
     def act(self, groups, raw):
-        if self.hold is None:
-            self.hold = self.policy.act(groups, raw)
-        return self.hold
+        return raw[PREV_COMMAND].copy()
 
 
 def test_same_policy_gives_the_same_arms():

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from orca_lerobot import hand
+from orca_lerobot.command import EMA_ALPHA, MAX_STEP_RAD
 from orca_lerobot.constants import CONTROL_DT
 
 REWARD_TERMS = ("pos", "mag", "dir", "smooth", "vel", "act", "rate", "drop")
@@ -119,11 +120,12 @@ class PushConfig:
 @dataclass(frozen=True)
 class TaskConfig:
     episode_seconds: float = 32.0
-    ema_alpha: float = 0.8  # a_applied = alpha * a + (1 - alpha) * a_applied_prev (value ours)
+    ema_alpha: float = EMA_ALPHA  # a_applied = alpha * a + (1 - alpha) * a_applied_prev
     lock_wrist: bool = True  # the paper holds the wrist at zero on the real hand
     # Largest joint command change per control tick (rad), as the hand's CommandShaper applies it
-    # (OrcaHandConfig.max_step_rad, 0.3). None: no limit, the first teacher's training task.
-    max_step_rad: float | None = None
+    # (command.MAX_STEP_RAD, the hand's and the twin's default). None: no limit (the first teacher's
+    # training task; evaluations before 2026-12-24 ran so).
+    max_step_rad: float | None = MAX_STEP_RAD
     # The sensors' readings reach the policy latency_min..latency_steps control steps late, drawn
     # per episode (the hand's USB serial and bus reads; 0: none).
     latency_steps: int = 0

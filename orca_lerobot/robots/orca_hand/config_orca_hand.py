@@ -8,12 +8,8 @@ from pathlib import Path
 from lerobot.robots.config import RobotConfig
 
 from orca_lerobot import hand
+from orca_lerobot.command import EMA_ALPHA, MAX_STEP_RAD
 from orca_lerobot.protocol import PROTOCOL
-
-# The simulation's EMA coefficient (orca_lerobot.sim.task.TaskConfig.ema_alpha); a policy trained
-# there expects its targets smoothed the same way on the hand.  Kept as a literal so that the
-# config imports nothing heavy; tests/test_robot_orca_hand.py checks it against the task.
-TASK_EMA_ALPHA = 0.8
 
 
 @RobotConfig.register_subclass("orca_hand")
@@ -36,9 +32,10 @@ class OrcaHandConfig(RobotConfig):
     control_hz: float = 20.0
     # The paper fixes the wrist at 0 on the real hand.
     hold_wrist_zero: bool = True
-    ema_alpha: float = TASK_EMA_ALPHA
+    # The simulation's EMA: a policy trained there expects its targets smoothed the same way.
+    ema_alpha: float = EMA_ALPHA
     # Most a joint command may move per tick (rad); None disables the limit.
-    max_step_rad: float | None = 0.3
+    max_step_rad: float | None = MAX_STEP_RAD
     # Park and release torque when no action arrives for this long (s); None disables it.
     watchdog_s: float | None = 1.0
     # Consecutive ticks an encoder may report a parity/angle error (its last good value is held)

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 from lerobot.robots.config import RobotConfig
 
+from orca_lerobot.command import MAX_STEP_RAD
 from orca_lerobot.protocol import PROTOCOL
 
 
@@ -22,7 +23,7 @@ class OrcaTwinConfig(RobotConfig):
     # The real hand's command path (see orca_hand), so the twin behaves like the hand would; the EMA
     # is the task's own (TaskConfig.ema_alpha), which orca_hand's default copies.
     hold_wrist_zero: bool = True
-    max_step_rad: float | None = 0.3
+    max_step_rad: float | None = MAX_STEP_RAD
     # The task's domain randomization and sensor models, as in training.
     randomize: bool = True
 

@@ -317,6 +317,11 @@ class Results:
     def stale(self, name: str, p: EvalProtocol) -> bool:
         return any(r.get("stale") for r in self.seeds(name, p))
 
+    def mixed(self, name: str, p: EvalProtocol) -> bool:
+        """Some seeds' records of the current code and some of other code (weights for some seeds)."""
+        made = {bool(r.get("stale")) for r in self.seeds(name, p)}
+        return len(made) > 1
+
     def interval(self, name: str, p: EvalProtocol, metric: str) -> dict | None:
         recs = self.seeds(name, p)
         if not recs:
@@ -460,7 +465,13 @@ def write_readme(out: Path, args, budget, policies, made, res: Results, parts: d
         "",
     ]
     counts = {v: sum(r["verdict"] == v for r in parts["claims"]) for v in ("agrees", "disagrees", "inconclusive")}
-    L += [f"- Of {len(parts['claims'])} tests: " + ", ".join(f"{k} {v}" for k, v in counts.items()) + ".", ""]
+    L += [f"- Of {len(parts['claims'])} tests: " + ", ".join(f"{k} {v}" for k, v in counts.items()) + "."]
+    if parts.get("claims_mixed"):
+        L += [
+            f"- Left out of every comparison: {', '.join(parts['claims_mixed'])} (some training seeds' cells "
+            "are the current code's, weights here; the other seeds' are read from records other code made)."
+        ]
+    L += [""]
 
     for world, cells in (("sim", {55: "nominal", 65: "cube_65"}), ("proxy", {55: "nominal", 65: "cube_65"})):
         title = "training world" if world == "sim" else "reality proxy (`sim/proxy.py`)"
@@ -638,7 +649,9 @@ def main(argv: list[str] | None = None) -> Path:
         parts["pictures"] = done["jobs"].get("pictures")
         plan = needed(policies, budget)
         have = {n: Path(n) for n in policies if all(res.seeds(n, p) for p in plan[n])}
-        stale = frozenset(n for n in have if any(res.stale(n, p) for p in plan[n]))
+        mixed = frozenset(n for n in have if any(res.mixed(n, p) for p in plan[n]))
+        stale = frozenset(n for n in have if n not in mixed and any(res.stale(n, p) for p in plan[n]))
+        parts["claims_mixed"] = sorted(mixed)
         extra = claims.reconstruction_rows(rec) + claims.tracking_rows(parts["tracking"])
         parts["claims"] = claims.claims_table(
             have,
@@ -647,6 +660,7 @@ def main(argv: list[str] | None = None) -> Path:
             extra=extra,
             seed_means=lambda d, ps, metric: res.seed_means(d.name, ps, metric),
             stale=stale,
+            mixed=mixed,
         )
         names = [n for n in TABLE_I if n in policies]
         draw_grid(

@@ -209,7 +209,7 @@ def test_the_reconstruction_study_is_read_back_without_its_students(tmp_path, mo
     assert find_condition("pushes", p, models, tmp_path)["stale"] is True
 
 
-def test_a_claim_never_compares_a_stale_policy_with_a_current_one():
+def test_a_claim_never_compares_cells_of_two_codes():
     def run(d, p):
         rpm = {"pt_joint": 9.0, "pt_joint_w1": 3.0, "pt_joint_w3": 3.5}[d.name]
         return {"per_trial": {m: [rpm] * 8 for m in ("rpm", "dc", "dfsr")}}
@@ -220,6 +220,9 @@ def test_a_claim_never_compares_a_stale_policy_with_a_current_one():
     assert ("pt_joint", "pt_joint_w1") in pairs(both) and ("pt_joint", "pt_joint_w3") in pairs(both)
     stale = frozenset({"pt_joint_w1", "pt_joint_w3"})  # read from records of another model
     assert pairs(claims.policy_rows(policies, EvalProtocol(trials=8, seconds=2.0), run, stale=stale)) == set()
+    # seed 0 evaluated by this code, seeds 1-2 read from another's: compared with neither kind
+    mixed = frozenset({"pt_joint"})
+    assert pairs(claims.policy_rows(policies, EvalProtocol(trials=8, seconds=2.0), run, mixed=mixed)) == set()
 
 
 def test_the_runner_evaluates_nothing_the_cache_holds(tmp_path):

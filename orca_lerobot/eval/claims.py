@@ -108,14 +108,16 @@ def policy_rows(
     run: Callable = evaluate_cell,
     seed_means: Callable[[Path, list[EvalProtocol], str], list[float]] | None = None,
     stale: frozenset[str] = frozenset(),
+    mixed: frozenset[str] = frozenset(),
 ) -> list[dict]:
     """Claims 1, 2, 3, 5: one row per comparison whose two policies exist (uncorrected); with
     ``seed_means`` (each training seed's mean over the pooled cells), also the seed-level test.
     A policy in ``stale`` (its cells read from records that other code made) is compared only with
-    another such: a difference across two physics models is no ablation's effect."""
+    another such: a difference across two physics models is no ablation's effect. A policy in
+    ``mixed`` (some training seeds' cells of the current code, some of other code) with none."""
     rows = []
     for c in (c for c in comparisons() if c.better in policies and c.worse in policies):
-        if (c.better in stale) != (c.worse in stale):
+        if (c.better in stale) != (c.worse in stale) or c.better in mixed or c.worse in mixed:
             continue
         ps = cells(c, base)
         a = pooled(policies[c.better], ps, c.metric, run)
@@ -233,10 +235,11 @@ def claims_table(
     extra: list[dict] | None = None,
     seed_means: Callable[[Path, list[EvalProtocol], str], list[float]] | None = None,
     stale: frozenset[str] = frozenset(),
+    mixed: frozenset[str] = frozenset(),
 ) -> list[dict]:
     """Every claim that can be tested: the policy comparisons (claims 1, 2, 3, 5) and ``extra`` rows
     (claims 4 and 6, from ``reconstruction_rows`` / ``tracking_rows``); Bonferroni over all of them."""
-    rows = policy_rows(policies, base, run, seed_means, stale) + list(extra or [])
+    rows = policy_rows(policies, base, run, seed_means, stale, mixed) + list(extra or [])
     return finalize(sorted(rows, key=lambda r: r["claim"]))
 
 

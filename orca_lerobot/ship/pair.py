@@ -18,6 +18,7 @@ from orca_lerobot.eval.stats import fmt_ci
 from orca_lerobot.protocol import PROTOCOL, EvalProtocol, target_protocols
 from orca_lerobot.rollout.load import check_finite_weights
 from orca_lerobot.rollout.pair_policy import PAIR_MEMBERS, export_pair
+from orca_lerobot.ship.common import COMMAND_PATH
 from orca_lerobot.teacher.resume_command import resume_command
 
 # The config each specialist trains from (``--resume`` continues its run).
@@ -178,7 +179,7 @@ def card(out: Path, runs: dict[str, Path], cells: dict, protocol: EvalProtocol, 
         "![learning curves](learning_curve.png)",
         "",
         f"## Evaluation (simulation, training world; deterministic actions, {protocol.trials} trials x "
-        f"{protocol.seconds:g} s per cell, seeds {protocol.seed}+, DR and sensor models on; "
+        f"{protocol.seconds:g} s per cell, seeds {protocol.seed}+, {COMMAND_PATH}, DR and sensor models on; "
         "mean [95% bootstrap interval])",
         "",
         "| cube | command (rad/s) | RPM | omega_z (rad/s) | RA (%) | DFSR (%) | DC per trial |",

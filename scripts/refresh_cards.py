@@ -1,0 +1,32 @@
+"""Measure the shipped PPO and PT cards' evaluation tables again under the current protocol.
+
+``python scripts/refresh_cards.py policies/proprio_ppo policies/extero_ppo policies/pt_joint policies/pt_motor``:
+each folder's ``eval.json``, table and summary line from ``orca-lerobot evaluate`` on its cubes; the
+rest of the card (how it was trained, its commands) stays. For a change of the protocol, when the
+runs that shipped them are not here (``ship-policy`` rewrites a whole card from its run).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from orca_lerobot.protocol import PROTOCOL
+from orca_lerobot.rollout.trials import format_metrics
+from orca_lerobot.ship.common import refresh_evaluation
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("folders", nargs="+", help="shipped policy folders with a card (README.md)")
+    p.add_argument("--trials", type=int, default=PROTOCOL.trials)
+    p.add_argument("--seconds", type=float, default=PROTOCOL.seconds)
+    p.add_argument("--seed", type=int, default=PROTOCOL.seed)
+    args = p.parse_args(argv)
+    for folder in args.folders:
+        results = refresh_evaluation(folder, args.trials, args.seconds, args.seed)
+        for cube, r in results.items():
+            print(f"{folder} {cube} mm: {format_metrics(r)}")
+
+
+if __name__ == "__main__":
+    main()

@@ -67,7 +67,8 @@ def refresh_evaluation(folder: str | Path, trials: int, seconds: float, seed: in
     summary = next((i for i, s in enumerate(lines) if s.startswith("Summary: ")), None)
     if heading is None or summary is None:
         raise ValueError(f"{card_path}: no '## Evaluation' table or 'Summary:' line to refresh")
-    end = next(i for i in range(heading + 1, len(lines) + 1) if i == len(lines) or lines[i].startswith("Commands"))
+    after = range(heading + 1, len(lines))
+    end = next((i for i in after if lines[i].startswith(("Commands", "Summary: ", "## "))), len(lines))
     results = evaluate_cubes(folder, trials, seconds, seed)
     new = eval_section(results, trials, seconds, seed)
     lines[summary] = summary_line(results)

@@ -21,7 +21,7 @@ class OrcaTwinConfig(RobotConfig):
     # one the twin runs at (lerobot's loop paces it: pass --dataset.fps=20).
     control_hz: float = 20.0
     # The real hand's command path (see orca_hand), so the twin behaves like the hand would; the EMA
-    # is the task's own (TaskConfig.ema_alpha), which orca_hand's default copies.
+    # is the task's own (TaskConfig.ema_alpha); both defaults are orca_lerobot.command's.
     hold_wrist_zero: bool = True
     max_step_rad: float | None = MAX_STEP_RAD
     # The task's domain randomization and sensor models, as in training.

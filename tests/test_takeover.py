@@ -49,7 +49,7 @@ def test_same_policy_gives_the_same_arms():
 
 def test_metrics_count_only_after_the_switch():
     teacher = load_policy(ROOT / "policies" / "teacher")
-    still = Frozen(load_policy(ROOT / "policies" / "teacher"))
+    still = Frozen(teacher)  # reads only its actor kind and groups
     switch = int(round(1.0 / CONTROL_DT))
     arms = {arm: takeover.run_arm(teacher, still, PROTO, switch, arm, False) for arm in takeover.ARMS}
     # the teacher turns for the first second, then holds still: the window sees only the holding

@@ -15,6 +15,7 @@ from orca_lerobot import hand
 from orca_lerobot.sim.batch import SimConfig
 from orca_lerobot.sim.task import REWARD_TERMS, CurriculumConfig, RewardConfig
 from orca_lerobot.teacher.finger_sweep import FingerSweepConfig
+from orca_lerobot.teacher.speed_tracking import SpeedTrackingConfig
 from orca_lerobot.teacher.palm_friction import PalmFrictionConfig
 
 
@@ -128,6 +129,9 @@ class TrainConfig:
     # training only). Off by default (weight 0). With the thumb held (lock_joints), it gave seed 8000
     # the first -z finger gait found here, seed 9000 none (reports/teacher_neg_experiments.md).
     finger_sweep: FingerSweepConfig = field(default_factory=FingerSweepConfig)
+    # A term paying the cube's low-passed yaw rate for matching the commanded speed
+    # (teacher/speed_tracking.py; training only). Off by default (weight 0).
+    speed_tracking: SpeedTrackingConfig = field(default_factory=SpeedTrackingConfig)
     torch_threads: int = 1
     quiet: bool = True  # one progress line per iteration instead of rsl_rl's block
 

@@ -38,6 +38,7 @@ from orca_lerobot.teacher.checkpoint import CHECKPOINT, find_checkpoint, load_ch
 from orca_lerobot.teacher.config import TrainConfig, as_json, reward_of
 from orca_lerobot.teacher.critic_obs import PHYSICS_GROUP, PhysicsCriticVecEnv
 from orca_lerobot.teacher.finger_sweep import with_finger_sweep
+from orca_lerobot.teacher.speed_tracking import with_speed_tracking
 from orca_lerobot.teacher.joint_lock import LockedActionMap
 from orca_lerobot.teacher.palm_friction import PalmFrictionCurriculum
 
@@ -90,6 +91,8 @@ def make_env(cfg: TrainConfig) -> OrcaVecEnv:
     env_class = PhysicsCriticVecEnv if cfg.ppo.critic_physics else OrcaVecEnv
     if cfg.finger_sweep.weight > 0:
         env_class = with_finger_sweep(env_class, cfg.finger_sweep)
+    if cfg.speed_tracking.weight > 0:
+        env_class = with_speed_tracking(env_class, cfg.speed_tracking)
     return env_class(cfg.sim, actor=cfg.actor, action_map=action_map)
 
 

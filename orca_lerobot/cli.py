@@ -123,11 +123,25 @@ def cmd_ship_policy(args: argparse.Namespace, rest: list[str]) -> None:
     cfg = _with_flags(
         _parse(ShipConfig, args.config, rest),
         args,
-        {k: k for k in ("run", "out", "trials", "seconds", "seed", "large_run", "large_from_mm")},
+        {
+            k: k
+            for k in (
+                "run",
+                "out",
+                "trials",
+                "seconds",
+                "seed",
+                "large_run",
+                "large_from_mm",
+                "slow_run",
+                "slow_max_speed",
+            )
+        },
     )
     if not cfg.run or not cfg.out:
         raise ValueError("ship-policy: --run and --out are required (flags or the config's run/out)")
     large = {"large_run": cfg.large_run, "large_from_mm": cfg.large_from_mm}
+    large |= {"slow_run": cfg.slow_run, "slow_max_speed": cfg.slow_max_speed}
     print(f"shipped: {ship(cfg.run, cfg.out, trials=cfg.trials, seconds=cfg.seconds, seed=cfg.seed, **large)}")
 
 
@@ -309,6 +323,16 @@ def main(argv: list[str] | None = None) -> None:
     )
     p.add_argument(
         "--large_from_mm", action="append", type=float, default=S, help="the smallest cube each --large_run takes"
+    )
+    p.add_argument(
+        "--slow_run", action="append", default=S, help="with two --run: one more train-teacher run (repeatable)"
+    )
+    p.add_argument(
+        "--slow_max_speed",
+        action="append",
+        type=float,
+        default=S,
+        help="the fastest command (rad/s) each --slow_run takes",
     )
     p.set_defaults(func=cmd_ship_policy)
 

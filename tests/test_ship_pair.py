@@ -69,3 +69,20 @@ def test_a_large_cube_run_joins_the_pair_for_its_sign(tmp_path):
         ship_pair([pos, neg], tmp_path / "t2", p, tmp_path / "evals", sized=[(big, 0)])
     with pytest.raises(ValueError, match="two pos_60mm"):
         ship_pair([pos, neg], tmp_path / "t3", p, tmp_path / "evals", sized=[(big, 60), (pos, 60)])
+
+
+def test_a_slow_command_run_joins_the_pair_for_its_sign(tmp_path):
+    pos, neg = _run(tmp_path, "pos_run", 1, 1), _run(tmp_path, "neg_run", -1, 2)
+    slow = _run(tmp_path, "slow", -1, 3, speed_tracking={"weight": 60.0, "sigma": 0.2, "tau_s": 0.5})
+    cfg = json.loads((slow / "policy" / "config.json").read_text())
+    cfg["train_config"]["sim"]["task"]["command"]["speed_range"] = [0.45, 1.3]
+    (slow / "policy" / "config.json").write_text(json.dumps(cfg))
+    p = EvalProtocol(trials=1, seconds=0.5)
+    out = ship_pair([pos, neg], tmp_path / "teacher", p, tmp_path / "evals", slow=[(slow, 1.25)])
+    policy = load_policy(out)
+    assert policy.max_speed["neg_upto1.25"] == 1.25 and policy.max_speed["neg"] == float("inf")
+    card = (out / "README.md").read_text()
+    assert "Commands up to 1.25 rad/s with a -z command" in card and "trained on 0.45-1.3 rad/s commands" in card
+    assert "`neg_upto1.25`'s training only: a speed-tracking term at weight 60" in card
+    with pytest.raises(ValueError, match="slow_max_speed"):
+        ship_pair([pos, neg], tmp_path / "t2", p, tmp_path / "evals", slow=[(slow, 0)])

@@ -85,7 +85,27 @@ def test_a_large_cube_member_takes_its_sign_from_its_floor_up(pair, tmp_path):
     (path / "config.json").write_text(json.dumps({**cfg, "members": {**cfg["members"], "pos_large": 2.0}}))
     with pytest.raises(PolicyLoadError, match="sign is 1.0"):
         load_policy(path)
-    with pytest.raises(ValueError, match="distinct floors"):
+    with pytest.raises(ValueError, match="the same floor and ceiling"):
         DirectionPairPolicy(
             members, signs={"pos": 1.0, "neg": -1.0, "pos_a": 1.0, "pos_b": 1.0}, min_cube_mm={"pos_a": 60, "pos_b": 60}
+        )
+
+
+def test_a_slow_member_takes_its_sign_up_to_its_ceiling_below_the_large_cubes(pair, tmp_path):
+    from orca_lerobot.constants import goal_command, target_position
+
+    _, pos, neg = pair
+    big = export_random_actor(tmp_path / "big_src", seed=3)
+    slow = export_random_actor(tmp_path / "slow_src", seed=4)
+    extra = {"large": {"pos_63mm": (big, 63.0)}, "slow": {"neg_slow": (slow, 1.25)}}
+    path = export_pair(pos, neg, tmp_path / "teacher", {}, **extra)
+    policy = load_policy(path)
+    speeds = np.array([-0.5, -1.25, -1.26, -1.5, 0.5, -0.5])
+    goals = goal_command(speeds, target_position(np.array([55, 55, 55, 55, 65, 65])))
+    assert list(policy.route(goals)) == ["neg_slow", "neg_slow", "neg", "neg", "pos_63mm", "neg_slow"]
+    assert json.loads((path / "config.json").read_text())["max_speed"] == {"neg_slow": 1.25}
+    members = {name: RslRlPolicy.from_dir(src) for name, src in (("pos", pos), ("neg", neg), ("neg_slow", slow))}
+    with pytest.raises(ValueError, match="every cube and speed"):
+        DirectionPairPolicy(
+            members, signs={"pos": 1.0, "neg": -1.0, "neg_slow": -1.0}, max_speed={"neg": 1.25, "neg_slow": 1.25}
         )

@@ -1,5 +1,6 @@
 """``orca-lerobot ship-policy --run POS_RUN --run NEG_RUN --out policies/teacher``: the general
-teacher as a pair of direction specialists (rollout.pair_policy.DirectionPairPolicy), with its card.
+teacher as a pair of direction specialists (rollout.pair_policy.DirectionPairPolicy), with its card;
+``--large_run`` and ``--slow_run`` add members for the larger cubes and the slower commands.
 
 The card holds only measured numbers: each cell of the teacher issue's targets under the
 evaluation protocol (32 trials x 60 s, seeds never trained on, 95% bootstrap intervals), both
@@ -39,6 +40,12 @@ def training_aids(run_dir: Path) -> str:
         if until is not None and std is not None:
             when += f", then explored at std {std}"
         aids.append(f"{', '.join(cfg['lock_joints'])} held at home {when} (teacher/joint_lock.py)")
+    tracking = cfg.get("speed_tracking") or {}
+    if float(tracking.get("weight", 0.0)) > 0:
+        aids.append(
+            f"a speed-tracking term at weight {tracking['weight']:g}, sigma {tracking['sigma']:g} rad/s, on the yaw "
+            f"rate low-passed over {tracking['tau_s']:g} s (teacher/speed_tracking.py)"
+        )
     sweep = cfg.get("finger_sweep") or {}
     if float(sweep.get("weight", 0.0)) > 0:
         aids.append(
@@ -60,9 +67,20 @@ def trained_sizes(run_dir: Path) -> str:
     return "-".join(f"{v:g}" if isinstance(v, int | float) else str(v) for v in sizes) + " mm"
 
 
+def trained_speeds(run_dir: Path) -> str:
+    """The commanded speeds a run trained on, from its exported config ("0.45-1.3 rad/s")."""
+    low, high = train_config(run_dir)["sim"]["task"]["command"]["speed_range"]
+    return f"{low:g}-{high:g} rad/s"
+
+
 def size_member(sign: str, floor_mm: float) -> str:
     """The pair's sub-folder of a cube-size specialist: its sign and its smallest cube."""
     return f"{sign}_{floor_mm:g}mm"
+
+
+def speed_member(sign: str, ceiling: float) -> str:
+    """The pair's sub-folder of a slow-command specialist: its sign and its fastest command."""
+    return f"{sign}_upto{ceiling:g}"
 
 
 def run_direction(run_dir: Path) -> str:
@@ -79,8 +97,10 @@ def ship_pair(
     protocol: EvalProtocol = PROTOCOL,
     cache_dir: Path = CACHE_DIR,
     sized: list[tuple[str | Path, float]] | None = None,
+    slow: list[tuple[str | Path, float]] | None = None,
 ) -> Path:
-    """``sized``: more train-teacher runs, each with the smallest cube (mm) it takes for its sign."""
+    """``sized``: more train-teacher runs, each with the smallest cube (mm) it takes for its sign;
+    ``slow``: more runs, each with the fastest command (rad/s) it takes for its sign."""
     runs = [Path(r) for r in runs]
     by_member = {run_direction(r): r for r in runs}
     if set(by_member) != set(PAIR_MEMBERS):
@@ -93,28 +113,45 @@ def ship_pair(
         if name in floors:
             raise ValueError(f"--large_run: two {name} specialists (one run per sign and floor)")
         by_member[name], floors[name] = Path(run), float(floor)
+    ceilings = {}
+    for run, ceiling in slow or []:
+        if not 0 < float(ceiling) < float("inf"):
+            raise ValueError(
+                f"--slow_max_speed: a slow-command specialist's fastest command must be > 0, got {ceiling}"
+            )
+        name = speed_member(run_direction(Path(run)), float(ceiling))
+        if name in by_member:
+            raise ValueError(f"--slow_run: two {name} specialists (one run per sign and ceiling)")
+        by_member[name], ceilings[name] = Path(run), float(ceiling)
     for r in by_member.values():
         check_finite_weights(r / "policy")  # before anything is written at out
     out = Path(out)
     meta = {"runs": {k: str(v) for k, v in by_member.items()}}
-    extra = {name: (by_member[name] / "policy", floor) for name, floor in floors.items()}
-    export_pair(by_member["pos"] / "policy", by_member["neg"] / "policy", out, meta, large=extra or None)
+    large = {name: (by_member[name] / "policy", floor) for name, floor in floors.items()}
+    slower = {name: (by_member[name] / "policy", ceiling) for name, ceiling in ceilings.items()}
+    export_pair(by_member["pos"] / "policy", by_member["neg"] / "policy", out, meta, large=large, slow=slower)
     for member, run in by_member.items():
         for f in ("learning_curve.csv", "throughput.json"):
             if (run / f).exists():
                 (out / member / f).write_bytes((run / f).read_bytes())
-    plot_curves({m: out / m / "learning_curve.csv" for m in by_member}, out / "learning_curve.png", floors)
+    plot_curves({m: out / m / "learning_curve.csv" for m in by_member}, out / "learning_curve.png", floors, ceilings)
     cells = {
         key: evaluate_cell(out, p, progress=False, cache_dir=cache_dir) for key, p in target_protocols(protocol).items()
     }
     (out / "eval.json").write_text(json.dumps(cells, indent=1, allow_nan=False) + "\n")
-    (out / "README.md").write_text(card(out, by_member, cells, protocol, floors))
+    (out / "README.md").write_text(card(out, by_member, cells, protocol, floors, ceilings))
     return out
 
 
-def plot_curves(curves: dict[str, Path], png: Path, floors: dict[str, float] | None = None) -> Path:
+def plot_curves(
+    curves: dict[str, Path],
+    png: Path,
+    floors: dict[str, float] | None = None,
+    ceilings: dict[str, float] | None = None,
+) -> Path:
     """Each specialist's evaluation RPM in its own direction (55, 45, 65 mm) and drops, by wall time;
-    ``floors``: the smallest cube of each cube-size member, for its label."""
+    ``floors`` / ``ceilings``: the smallest cube of each cube-size member and the fastest command of
+    each slow-command member, for their labels."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -126,7 +163,9 @@ def plot_curves(curves: dict[str, Path], png: Path, floors: dict[str, float] | N
             continue
         sign = member.split("_")[0]
         floor = (floors or {}).get(member)
+        ceiling = (ceilings or {}).get(member)
         label = SIGN_NAMES[sign] + (f" (cubes from {floor:g} mm)" if floor else "")
+        label += f" (commands up to {ceiling:g} rad/s)" if ceiling else ""
         rows = [r for r in csv.DictReader(path.open()) if r.get("eval_rpm")]
         t = [float(r["wall_minutes"]) for r in rows]
         own = "eval_rpm" if sign == "pos" else "eval_rpm_neg"
@@ -155,7 +194,20 @@ def _cell(r: dict, key: str, digits: int = 2) -> str:
     return fmt_ci(r["ci95"][key], digits)
 
 
-def card(out: Path, runs: dict[str, Path], cells: dict, protocol: EvalProtocol, floors: dict[str, float]) -> str:
+def member_config(name: str, floors: dict[str, float]) -> str:
+    """The config a member's run trains from: the cube-size recipe, or its sign's."""
+    return SIZE_CONFIG if name in floors else CONFIGS[name.split("_")[0]]
+
+
+def card(
+    out: Path,
+    runs: dict[str, Path],
+    cells: dict,
+    protocol: EvalProtocol,
+    floors: dict[str, float],
+    ceilings: dict[str, float] | None = None,
+) -> str:
+    ceilings = ceilings or {}
     lines = [
         "# Teacher (privileged PPO): a pair of direction specialists, ORCA v1 cube rotation about z (MuJoCo)",
         "",
@@ -171,9 +223,15 @@ def card(out: Path, runs: dict[str, Path], cells: dict, protocol: EvalProtocol, 
             for name, floor in floors.items()
         ],
         *[
-            f"The {SIGN_NAMES[sign]} specialist's training only: {aids}."
-            for sign in PAIR_MEMBERS
-            if (aids := training_aids(runs[sign]))
+            f"Commands up to {ceiling:g} rad/s with a {SIGN_NAMES[name.split('_')[0]]} command, on cubes below "
+            f"every larger-cube floor, go to `{name}` ({runs[name]}, {member_config(name, floors)}, trained on "
+            f"{trained_speeds(runs[name])} commands): the pair routes each env by its goal's |omega*_z|."
+            for name, ceiling in ceilings.items()
+        ],
+        *[
+            f"{f'The {SIGN_NAMES[name]} specialist' if name in PAIR_MEMBERS else f'`{name}`'}'s training only: {aids}."
+            for name in runs
+            if name not in floors and (aids := training_aids(runs[name]))
         ],
         "",
         "![learning curves](learning_curve.png)",
@@ -200,7 +258,7 @@ def card(out: Path, runs: dict[str, Path], cells: dict, protocol: EvalProtocol, 
         "Continue training (each run's checkpoint is local state: `runs/` is out of git), then ship again:",
         "",
         "```bash",
-        *[resume_command(CONFIGS.get(m, SIZE_CONFIG), run, train_config(run)) for m, run in runs.items()],
+        *[resume_command(member_config(m, floors), run, train_config(run)) for m, run in runs.items()],
         "```",
         "",
     ]

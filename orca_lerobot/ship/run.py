@@ -2,7 +2,8 @@
 
 One ``--run``: a train-teacher run (ship.ppo) or a train-pt output folder (ship.pt); two: a +z and a
 -z train-teacher run, shipped as the teacher pair (ship.pair), with each ``--large_run`` one more
-that takes its sign's cubes from its ``--large_from_mm`` up.
+that takes its sign's cubes from its ``--large_from_mm`` up, and each ``--slow_run`` one more that
+takes its sign's commands up to its ``--slow_max_speed``.
 """
 
 from __future__ import annotations
@@ -25,6 +26,8 @@ class ShipConfig:
     out: str = ""  # e.g. policies/teacher
     large_run: list[str] = field(default_factory=list)  # with a pair: more runs, each its sign's from a size up
     large_from_mm: list[float] = field(default_factory=list)  # the smallest cube each large_run takes
+    slow_run: list[str] = field(default_factory=list)  # with a pair: more runs, each its sign's up to a speed
+    slow_max_speed: list[float] = field(default_factory=list)  # the fastest command (rad/s) each slow_run takes
     trials: int = PROTOCOL.trials
     seconds: float = PROTOCOL.seconds
     seed: int = PROTOCOL.seed
@@ -38,14 +41,19 @@ def ship(
     seed: int = PROTOCOL.seed,
     large_run: list[str | Path] = (),
     large_from_mm: list[float] = (),
+    slow_run: list[str | Path] = (),
+    slow_max_speed: list[float] = (),
 ) -> Path:
     runs = [Path(runs)] if isinstance(runs, str | Path) else [Path(r) for r in runs]
-    if large_run and len(runs) != 2:
-        raise ValueError("--large_run: a cube-size specialist joins a teacher pair (two --run)")
+    if (large_run or slow_run) and len(runs) != 2:
+        raise ValueError("--large_run, --slow_run: a specialist joins a teacher pair (two --run)")
     if len(large_run) != len(large_from_mm):
         raise ValueError(f"--large_run and --large_from_mm go in pairs: got {len(large_run)} and {len(large_from_mm)}")
+    if len(slow_run) != len(slow_max_speed):
+        raise ValueError(f"--slow_run and --slow_max_speed go in pairs: got {len(slow_run)} and {len(slow_max_speed)}")
     if len(runs) == 2:
-        return ship_pair(runs, out, sized=list(zip(large_run, large_from_mm, strict=True)))
+        sized = list(zip(large_run, large_from_mm, strict=True))
+        return ship_pair(runs, out, sized=sized, slow=list(zip(slow_run, slow_max_speed, strict=True)))
     if len(runs) != 1:
         raise ValueError(f"--run: one run, or a +z and a -z run for the teacher pair; got {len(runs)}")
     if is_pt_run(runs[0]):

@@ -15,8 +15,8 @@ from orca_lerobot import hand
 from orca_lerobot.sim.batch import SimConfig
 from orca_lerobot.sim.task import REWARD_TERMS, CurriculumConfig, RewardConfig
 from orca_lerobot.teacher.finger_sweep import FingerSweepConfig
-from orca_lerobot.teacher.speed_tracking import SpeedTrackingConfig
 from orca_lerobot.teacher.palm_friction import PalmFrictionConfig
+from orca_lerobot.teacher.speed_tracking import SpeedTrackingConfig
 
 
 @dataclass

@@ -38,9 +38,9 @@ from orca_lerobot.teacher.checkpoint import CHECKPOINT, find_checkpoint, load_ch
 from orca_lerobot.teacher.config import TrainConfig, as_json, reward_of
 from orca_lerobot.teacher.critic_obs import PHYSICS_GROUP, PhysicsCriticVecEnv
 from orca_lerobot.teacher.finger_sweep import with_finger_sweep
-from orca_lerobot.teacher.speed_tracking import with_speed_tracking
 from orca_lerobot.teacher.joint_lock import LockedActionMap
 from orca_lerobot.teacher.palm_friction import PalmFrictionCurriculum
+from orca_lerobot.teacher.speed_tracking import with_speed_tracking
 
 DEVICE = "cpu"  # the runner's device; MuJoCo steps on the CPU, and bf16 is decided for it (orca_lerobot/bf16.py)
 CURVE = "learning_curve.csv"

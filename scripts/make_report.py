@@ -51,7 +51,7 @@ from orca_lerobot.eval import (  # noqa: E402
     tables,
     tracking,
 )
-from orca_lerobot.eval.conditions import condition_names  # noqa: E402
+from orca_lerobot.eval.conditions import condition_names, grid  # noqa: E402
 from orca_lerobot.eval.stats import bootstrap_ci, fmt_ci, hierarchical_ci  # noqa: E402
 from orca_lerobot.protocol import PROTOCOL, EvalProtocol  # noqa: E402
 
@@ -393,7 +393,8 @@ def condition_table(res: Results, names: list[str], protocols: dict[str, EvalPro
 
 
 def grid_sentences(res: Results, names: list[str], protocols: dict[str, EvalProtocol]) -> list[str]:
-    """Per policy: its worst condition by RPM, and in how many conditions each policy is fastest."""
+    """Per policy: its worst condition by RPM (of those at the nominal commanded speed: a slower
+    command is not a harder condition), and in how many conditions each policy is fastest."""
     out, fastest = [], {n: 0 for n in names}
     nominal = protocols.get("nominal")
     for p in protocols.values():
@@ -411,7 +412,9 @@ def grid_sentences(res: Results, names: list[str], protocols: dict[str, EvalProt
         vals = {k: v for k, v in vals.items() if v is not None}
         if not vals or nominal is None or vals.get("nominal") is None:
             continue
-        worst = min(vals, key=vals.get)
+        speed = grid()["nominal"].get("command", {}).get("speed", PROTOCOL.speed)
+        same = [k for k in vals if grid().get(k, {}).get("command", {}).get("speed", speed) == speed]
+        worst = min(same, key=vals.get)
         out.append(
             f"{n}: nominal {vals['nominal']:.2f} RPM; its hardest condition is {worst} ({vals[worst]:.2f} RPM, "
             f"{100 * (vals[worst] - vals['nominal']) / max(vals['nominal'], 1e-9):+.0f}%)."
@@ -592,12 +595,12 @@ def write_readme(out: Path, args, budget, policies, made, res: Results, parts: d
 
 def draw_grid(res: Results, names: list[str], protocols: dict[str, EvalProtocol], out: Path) -> None:
     for n in names:
-        grid = {
+        means = {
             c: {m: (res.interval(n, p, m) or {}).get("mean") for m in grid_figures.METRICS}
             for c, p in protocols.items()
         }
-        if any(v is not None for g in grid.values() for v in g.values()):
-            grid_figures.heatmap(f"{n}: the grid (training world), mean per trial", grid, out / f"grid_{n}.png")
+        if any(v is not None for g in means.values() for v in g.values()):
+            grid_figures.heatmap(f"{n}: the grid (training world), mean per trial", means, out / f"grid_{n}.png")
     intervals = {n: {c: res.interval(n, p, "rpm") for c, p in protocols.items()} for n in names}
     grid_figures.compare_policies(intervals, out / "grid_compare.png")
 

@@ -44,7 +44,7 @@ def test_the_training_env_adds_the_term_to_the_tasks_reward_only_when_it_is_on()
     sim = SimConfig(num_envs=2, nthread=1, seed=5)
     plain = make_env(TrainConfig(sim=sim))
     shaped = make_env(TrainConfig(sim=sim, finger_sweep=FingerSweepConfig(weight=50.0, margin_mm=1000.0)))
-    assert type(plain) is OrcaVecEnv and not hasattr(plain, "shaping")
+    assert type(plain) is OrcaVecEnv and not hasattr(plain, "finger_sweep")
     actions = torch.as_tensor(np.linspace(-0.8, 0.8, 17)[None].repeat(2, 0), dtype=torch.float32)
     diffs = []
     for k in range(6):  # the same actions in the same seeded worlds: only the term differs
@@ -55,7 +55,7 @@ def test_the_training_env_adds_the_term_to_the_tasks_reward_only_when_it_is_on()
         assert logged == pytest.approx(float(diffs[-1].mean()) / CONTROL_DT, rel=1e-4)
     assert np.all(diffs[0] == 0.0)  # no velocity on the first step
     assert np.abs(np.array(diffs[1:])).max() > 0.0  # with a margin that takes every link, moving links pay
-    shaped.shaping.set_progress(10_000)  # faded out: the task's reward alone
+    shaped.finger_sweep.set_progress(10_000)  # faded out: the task's reward alone
     _, r0, _, _ = plain.step(actions)
     _, r1, _, _ = shaped.step(actions)
     assert torch.equal(r0, r1)

@@ -21,13 +21,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import torch
-from tensordict import TensorDict
 
 from orca_lerobot.constants import CONTROL_DT
 from orca_lerobot.rollout.vecenv import OrcaVecEnv
 from orca_lerobot.sim.batch import CubeRotationBatch
 from orca_lerobot.sim.rotations import quat_to_mat
+from orca_lerobot.teacher.shaping_env import with_term
 
 SWEEP_FINGERS = ("index", "middle", "ring", "pinky")
 SWEEP_LINKS = ("pp", "ip")
@@ -123,17 +122,5 @@ class FingerSweepShaping:
 
 
 def with_finger_sweep(env_class: type[OrcaVecEnv], cfg: FingerSweepConfig) -> type[OrcaVecEnv]:
-    """``env_class`` whose reward carries the term (logged as ``Episode_Reward/finger_sweep``)."""
-
-    class FingerSweepVecEnv(env_class):
-        def __init__(self, *args, **kwargs):
-            super().__init__(*args, **kwargs)
-            self.shaping = FingerSweepShaping(cfg, self.sim)
-
-        def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
-            obs, reward, dones, extras = super().step(actions)
-            bonus = self.shaping.bonus(dones.numpy().astype(bool))
-            extras["log"]["Episode_Reward/finger_sweep"] = float(bonus.mean() / CONTROL_DT)
-            return obs, reward + torch.as_tensor(bonus, dtype=reward.dtype), dones, extras
-
-    return FingerSweepVecEnv
+    """``env_class`` whose reward carries the term (``env.finger_sweep``)."""
+    return with_term(env_class, "finger_sweep", lambda sim: FingerSweepShaping(cfg, sim))

@@ -17,12 +17,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import torch
-from tensordict import TensorDict
 
 from orca_lerobot.constants import CONTROL_DT
 from orca_lerobot.rollout.vecenv import OrcaVecEnv
 from orca_lerobot.sim.batch import CubeRotationBatch
+from orca_lerobot.teacher.shaping_env import with_term
 
 
 @dataclass
@@ -59,17 +58,5 @@ class SpeedTrackingShaping:
 
 
 def with_speed_tracking(env_class: type[OrcaVecEnv], cfg: SpeedTrackingConfig) -> type[OrcaVecEnv]:
-    """``env_class`` whose reward carries the term (logged as ``Episode_Reward/speed_tracking``)."""
-
-    class SpeedTrackingVecEnv(env_class):
-        def __init__(self, *args, **kwargs):
-            super().__init__(*args, **kwargs)
-            self.tracking = SpeedTrackingShaping(cfg, self.sim)
-
-        def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
-            obs, reward, dones, extras = super().step(actions)
-            bonus = self.tracking.bonus(dones.numpy().astype(bool))
-            extras["log"]["Episode_Reward/speed_tracking"] = float(bonus.mean() / CONTROL_DT)
-            return obs, reward + torch.as_tensor(bonus, dtype=reward.dtype), dones, extras
-
-    return SpeedTrackingVecEnv
+    """``env_class`` whose reward carries the term (``env.speed_tracking``)."""
+    return with_term(env_class, "speed_tracking", lambda sim: SpeedTrackingShaping(cfg, sim))

@@ -206,8 +206,8 @@ class TeacherRunner(OnPolicyRunner):
         self.env.sim.set_progress(it)
         if self.palm is not None:
             self.palm.set_progress(it)
-        if hasattr(self.env, "shaping"):
-            self.env.shaping.set_progress(it)
+        if hasattr(self.env, "finger_sweep"):
+            self.env.finger_sweep.set_progress(it)
         lock, until = self.env.action_map, self.train_cfg.lock_iterations
         if isinstance(lock, LockedActionMap) and lock.active and until is not None and it >= until:
             if it == until:  # the release itself (a run resumed past it had it already)
@@ -229,8 +229,8 @@ class TeacherRunner(OnPolicyRunner):
                 self.frozen_actor = None
         self.set_progress(it + 1)
         self.logger.writer.add_scalar("Curriculum/ramp_scale", cfg.sim.task.curriculum.ramp(it + 1), it)
-        if hasattr(self.env, "shaping"):
-            self.logger.writer.add_scalar("Curriculum/finger_sweep_weight", self.env.shaping.weight, it)
+        if hasattr(self.env, "finger_sweep"):
+            self.logger.writer.add_scalar("Curriculum/finger_sweep_weight", self.env.finger_sweep.weight, it)
         if self.palm is not None:
             self.logger.writer.add_scalar("Curriculum/palm_friction", float(self.palm.contact_friction().mean()), it)
         steps = cfg.ppo.num_steps_per_env * self.env.num_envs

@@ -140,9 +140,9 @@ def cmd_ship_policy(args: argparse.Namespace, rest: list[str]) -> None:
     )
     if not cfg.run or not cfg.out:
         raise ValueError("ship-policy: --run and --out are required (flags or the config's run/out)")
-    large = {"large_run": cfg.large_run, "large_from_mm": cfg.large_from_mm}
-    large |= {"slow_run": cfg.slow_run, "slow_max_speed": cfg.slow_max_speed}
-    print(f"shipped: {ship(cfg.run, cfg.out, trials=cfg.trials, seconds=cfg.seconds, seed=cfg.seed, **large)}")
+    extra = {"large_run": cfg.large_run, "large_from_mm": cfg.large_from_mm}
+    extra |= {"slow_run": cfg.slow_run, "slow_max_speed": cfg.slow_max_speed}
+    print(f"shipped: {ship(cfg.run, cfg.out, trials=cfg.trials, seconds=cfg.seconds, seed=cfg.seed, **extra)}")
 
 
 EVALUATE_FLAGS = {

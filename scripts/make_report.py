@@ -397,6 +397,9 @@ def grid_sentences(res: Results, names: list[str], protocols: dict[str, EvalProt
     command is not a harder condition), and in how many conditions each policy is fastest."""
     out, fastest = [], {n: 0 for n in names}
     nominal = protocols.get("nominal")
+    conditions = grid()
+    speed = conditions["nominal"].get("command", {}).get("speed", PROTOCOL.speed)
+    same_speed = {k for k in protocols if conditions.get(k, {}).get("command", {}).get("speed", speed) == speed}
     for p in protocols.values():
         rpm = {n: (res.interval(n, p, "rpm") or {}).get("mean") for n in names}
         rpm = {n: v for n, v in rpm.items() if v is not None}
@@ -412,9 +415,7 @@ def grid_sentences(res: Results, names: list[str], protocols: dict[str, EvalProt
         vals = {k: v for k, v in vals.items() if v is not None}
         if not vals or nominal is None or vals.get("nominal") is None:
             continue
-        speed = grid()["nominal"].get("command", {}).get("speed", PROTOCOL.speed)
-        same = [k for k in vals if grid().get(k, {}).get("command", {}).get("speed", speed) == speed]
-        worst = min(same, key=vals.get)
+        worst = min((k for k in vals if k in same_speed), key=vals.get)
         out.append(
             f"{n}: nominal {vals['nominal']:.2f} RPM; its hardest condition is {worst} ({vals[worst]:.2f} RPM, "
             f"{100 * (vals[worst] - vals['nominal']) / max(vals['nominal'], 1e-9):+.0f}%)."

@@ -135,13 +135,14 @@ def cmd_ship_policy(args: argparse.Namespace, rest: list[str]) -> None:
                 "large_from_mm",
                 "slow_run",
                 "slow_max_speed",
+                "slow_from_mm",
             )
         },
     )
     if not cfg.run or not cfg.out:
         raise ValueError("ship-policy: --run and --out are required (flags or the config's run/out)")
     extra = {"large_run": cfg.large_run, "large_from_mm": cfg.large_from_mm}
-    extra |= {"slow_run": cfg.slow_run, "slow_max_speed": cfg.slow_max_speed}
+    extra |= {"slow_run": cfg.slow_run, "slow_max_speed": cfg.slow_max_speed, "slow_from_mm": cfg.slow_from_mm}
     print(f"shipped: {ship(cfg.run, cfg.out, trials=cfg.trials, seconds=cfg.seconds, seed=cfg.seed, **extra)}")
 
 
@@ -333,6 +334,13 @@ def main(argv: list[str] | None = None) -> None:
         type=float,
         default=S,
         help="the fastest command (rad/s) each --slow_run takes",
+    )
+    p.add_argument(
+        "--slow_from_mm",
+        action="append",
+        type=float,
+        default=S,
+        help="the smallest cube each --slow_run takes (one per --slow_run; default every cube)",
     )
     p.set_defaults(func=cmd_ship_policy)
 

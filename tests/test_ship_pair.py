@@ -73,16 +73,34 @@ def test_a_large_cube_run_joins_the_pair_for_its_sign(tmp_path):
 
 def test_a_slow_command_run_joins_the_pair_for_its_sign(tmp_path):
     pos, neg = _run(tmp_path, "pos_run", 1, 1), _run(tmp_path, "neg_run", -1, 2)
-    slow = _run(tmp_path, "slow", -1, 3, speed_tracking={"weight": 60.0, "sigma": 0.2, "tau_s": 0.5})
-    cfg = json.loads((slow / "policy" / "config.json").read_text())
-    cfg["train_config"]["sim"]["task"]["command"]["speed_range"] = [0.45, 1.3]
-    (slow / "policy" / "config.json").write_text(json.dumps(cfg))
+    tracking = {"speed_tracking": {"weight": 60.0, "sigma": 0.2, "tau_s": 0.5}}
+    slow, slow_pos = _run(tmp_path, "slow", -1, 3, **tracking), _run(tmp_path, "slow_pos", 1, 4, **tracking)
+    for run, sizes in ((slow, [45, 65]), (slow_pos, [50, 65])):
+        cfg = json.loads((run / "policy" / "config.json").read_text())
+        cfg["train_config"]["sim"]["task"]["command"]["speed_range"] = [0.45, 1.3]
+        cfg["train_config"]["sim"]["cube_size_range_mm"] = sizes
+        (run / "policy" / "config.json").write_text(json.dumps(cfg))
     p = EvalProtocol(trials=1, seconds=0.5)
-    out = ship_pair([pos, neg], tmp_path / "teacher", p, tmp_path / "evals", slow=[(slow, 1.25)])
+    out = ship_pair([pos, neg], tmp_path / "teacher", p, tmp_path / "evals", slow=[(slow, 1.25), (slow_pos, 1.25, 50)])
     policy = load_policy(out)
     assert policy.max_speed["neg_upto1.25"] == 1.25 and policy.max_speed["neg"] == float("inf")
+    assert policy.min_cube_mm["pos_50mm_upto1.25"] == 50.0 and policy.min_cube_mm["neg_upto1.25"] == 0.0
     card = (out / "README.md").read_text()
-    assert "Commands up to 1.25 rad/s with a -z command" in card and "trained on 0.45-1.3 rad/s commands" in card
+    assert "Commands up to 1.25 rad/s with a -z command, on cubes below" in card
+    assert "trained on 45-65 mm cubes and 0.45-1.3 rad/s commands" in card
+    assert "with a +z command, on cubes from 50 mm up, below every larger-cube floor, go to `pos_50mm_upto1.25`" in card
     assert "`neg_upto1.25`'s training only: a speed-tracking term at weight 60" in card
     with pytest.raises(ValueError, match="slow_max_speed"):
         ship_pair([pos, neg], tmp_path / "t2", p, tmp_path / "evals", slow=[(slow, 0)])
+
+
+def test_ship_policy_flags_that_do_not_pair_are_refused_before_anything_is_written(tmp_path):
+    from orca_lerobot.ship.run import ship
+
+    pos, neg = _run(tmp_path, "pos_run", 1, 1), _run(tmp_path, "neg_run", -1, 2)
+    out = tmp_path / "teacher"
+    with pytest.raises(ValueError, match="slow_max_speed go in pairs"):
+        ship([pos, neg], out, slow_run=[pos], slow_max_speed=[])
+    with pytest.raises(ValueError, match="slow_from_mm: one per --slow_run"):
+        ship([pos, neg], out, slow_run=[pos], slow_max_speed=[1.25], slow_from_mm=[50.0, 60.0])
+    assert not out.exists()

@@ -97,13 +97,17 @@ def test_a_slow_member_takes_its_sign_up_to_its_ceiling_below_the_large_cubes(pa
     _, pos, neg = pair
     big = export_random_actor(tmp_path / "big_src", seed=3)
     slow = export_random_actor(tmp_path / "slow_src", seed=4)
-    extra = {"large": {"pos_63mm": (big, 63.0)}, "slow": {"neg_slow": (slow, 1.25)}}
-    path = export_pair(pos, neg, tmp_path / "teacher", {}, **extra)
+    slow_pos = export_random_actor(tmp_path / "slow_pos_src", seed=5)
+    slower = {"neg_slow": (slow, 1.25, 0.0), "pos_slow": (slow_pos, 1.25, 50.0)}  # +z: from 50 mm only
+    path = export_pair(pos, neg, tmp_path / "teacher", {}, large={"pos_63mm": (big, 63.0)}, slow=slower)
     policy = load_policy(path)
-    speeds = np.array([-0.5, -1.25, -1.26, -1.5, 0.5, -0.5])
-    goals = goal_command(speeds, target_position(np.array([55, 55, 55, 55, 65, 65])))
-    assert list(policy.route(goals)) == ["neg_slow", "neg_slow", "neg", "neg", "pos_63mm", "neg_slow"]
-    assert json.loads((path / "config.json").read_text())["max_speed"] == {"neg_slow": 1.25}
+    speeds = np.array([-0.5, -1.25, -1.26, -1.5, 0.5, -0.5, 0.5, 1.0, 1.5, 1.0])
+    goals = goal_command(speeds, target_position(np.array([55, 55, 55, 55, 65, 65, 45, 55, 55, 60])))
+    routed = ["neg_slow", "neg_slow", "neg", "neg", "pos_63mm", "neg_slow", "pos", "pos_slow", "pos", "pos_slow"]
+    assert list(policy.route(goals)) == routed
+    cfg = json.loads((path / "config.json").read_text())
+    assert cfg["max_speed"] == {"neg_slow": 1.25, "pos_slow": 1.25}
+    assert cfg["min_cube_mm"] == {"pos_63mm": 63.0, "pos_slow": 50.0}
     members = {name: RslRlPolicy.from_dir(src) for name, src in (("pos", pos), ("neg", neg), ("neg_slow", slow))}
     with pytest.raises(ValueError, match="every cube and speed"):
         DirectionPairPolicy(

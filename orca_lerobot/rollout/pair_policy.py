@@ -114,22 +114,26 @@ def export_pair(
     out: str | Path,
     meta: dict,
     large: dict[str, tuple[str | Path, float]] | None = None,
-    slow: dict[str, tuple[str | Path, float]] | None = None,
+    slow: dict[str, tuple[str | Path, float, float]] | None = None,
 ) -> Path:
     """``out/pos`` and ``out/neg`` copied from two shipped specialists, and the pair's config;
     ``large``: more members, name -> (shipped specialist, the smallest cube it takes, mm); ``slow``:
-    more members, name -> (shipped specialist, the fastest command it takes, rad/s); each of the sign
-    its name starts with (``pos_63mm``, ``pos_slow``)."""
+    more members, name -> (shipped specialist, the fastest command it takes, rad/s, the smallest cube
+    it takes, mm: 0 for every cube); each of the sign its name starts with (``pos_63mm``, ``pos_slow``)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     sources = {"pos": Path(pos), "neg": Path(neg)}
     floors, ceilings = {}, {}
-    for extra, bound in ((large, floors), (slow, ceilings)):
-        for name, (src, value) in (extra or {}).items():
-            prefix = name.split("_")[0]
-            if prefix not in PAIR_MEMBERS or name in sources:
-                raise ValueError(f"an extra member's name starts with pos_ or neg_ and is new: got {name!r}")
-            sources[name], bound[name] = Path(src), float(value)
+    extras = [(name, src, floor, None) for name, (src, floor) in (large or {}).items()]
+    extras += [(name, src, floor, ceiling) for name, (src, ceiling, floor) in (slow or {}).items()]
+    for name, src, floor, ceiling in extras:
+        if name.split("_")[0] not in PAIR_MEMBERS or name in sources:
+            raise ValueError(f"an extra member's name starts with pos_ or neg_ and is new: got {name!r}")
+        sources[name] = Path(src)
+        if float(floor) > 0:
+            floors[name] = float(floor)
+        if ceiling is not None:
+            ceilings[name] = float(ceiling)
     for name, src in sources.items():
         RslRlPolicy.from_dir(src)  # a member must load before it is shipped
         dst = out / name

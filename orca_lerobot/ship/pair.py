@@ -78,9 +78,10 @@ def size_member(sign: str, floor_mm: float) -> str:
     return f"{sign}_{floor_mm:g}mm"
 
 
-def speed_member(sign: str, ceiling: float) -> str:
-    """The pair's sub-folder of a slow-command specialist: its sign and its fastest command."""
-    return f"{sign}_upto{ceiling:g}"
+def speed_member(sign: str, ceiling: float, floor_mm: float = 0.0) -> str:
+    """The pair's sub-folder of a slow-command specialist: its sign, its smallest cube (when it has
+    one) and its fastest command."""
+    return f"{size_member(sign, floor_mm) if floor_mm > 0 else sign}_upto{ceiling:g}"
 
 
 def run_direction(run_dir: Path) -> str:
@@ -97,10 +98,11 @@ def ship_pair(
     protocol: EvalProtocol = PROTOCOL,
     cache_dir: Path = CACHE_DIR,
     sized: list[tuple[str | Path, float]] | None = None,
-    slow: list[tuple[str | Path, float]] | None = None,
+    slow: list[tuple[str | Path, float] | tuple[str | Path, float, float]] | None = None,
 ) -> Path:
     """``sized``: more train-teacher runs, each with the smallest cube (mm) it takes for its sign;
-    ``slow``: more runs, each with the fastest command (rad/s) it takes for its sign."""
+    ``slow``: more runs, each with the fastest command (rad/s) it takes for its sign and optionally
+    the smallest cube (mm; default 0, every cube)."""
     runs = [Path(r) for r in runs]
     by_member = {run_direction(r): r for r in runs}
     if set(by_member) != set(PAIR_MEMBERS):
@@ -113,22 +115,25 @@ def ship_pair(
         if name in floors:
             raise ValueError(f"--large_run: two {name} specialists (one run per sign and floor)")
         by_member[name], floors[name] = Path(run), float(floor)
-    ceilings = {}
-    for run, ceiling in slow or []:
+    ceilings, slow_floors = {}, {}
+    for run, ceiling, *floor in slow or []:
         if not 0 < float(ceiling) < float("inf"):
             raise ValueError(
                 f"--slow_max_speed: a slow-command specialist's fastest command must be > 0, got {ceiling}"
             )
-        name = speed_member(run_direction(Path(run)), float(ceiling))
+        floor = float(floor[0]) if floor else 0.0
+        if not 0 <= floor < float("inf"):
+            raise ValueError(f"--slow_from_mm: a slow-command specialist's smallest cube must be >= 0 mm, got {floor}")
+        name = speed_member(run_direction(Path(run)), float(ceiling), floor)
         if name in by_member:
-            raise ValueError(f"--slow_run: two {name} specialists (one run per sign and ceiling)")
-        by_member[name], ceilings[name] = Path(run), float(ceiling)
+            raise ValueError(f"--slow_run: two {name} specialists (one run per sign, floor and ceiling)")
+        by_member[name], ceilings[name], slow_floors[name] = Path(run), float(ceiling), floor
     for r in by_member.values():
         check_finite_weights(r / "policy")  # before anything is written at out
     out = Path(out)
     meta = {"runs": {k: str(v) for k, v in by_member.items()}}
     large = {name: (by_member[name] / "policy", floor) for name, floor in floors.items()}
-    slower = {name: (by_member[name] / "policy", ceiling) for name, ceiling in ceilings.items()}
+    slower = {name: (by_member[name] / "policy", c, slow_floors[name]) for name, c in ceilings.items()}
     export_pair(by_member["pos"] / "policy", by_member["neg"] / "policy", out, meta, large=large, slow=slower)
     for member, run in by_member.items():
         for f in ("learning_curve.csv", "throughput.json"):
@@ -139,7 +144,7 @@ def ship_pair(
         key: evaluate_cell(out, p, progress=False, cache_dir=cache_dir) for key, p in target_protocols(protocol).items()
     }
     (out / "eval.json").write_text(json.dumps(cells, indent=1, allow_nan=False) + "\n")
-    (out / "README.md").write_text(card(out, by_member, cells, protocol, floors, ceilings))
+    (out / "README.md").write_text(card(out, by_member, cells, protocol, floors, ceilings, slow_floors))
     return out
 
 
@@ -206,8 +211,10 @@ def card(
     protocol: EvalProtocol,
     floors: dict[str, float],
     ceilings: dict[str, float] | None = None,
+    slow_floors: dict[str, float] | None = None,
 ) -> str:
-    ceilings = ceilings or {}
+    """``slow_floors``: the smallest cube of each slow-command member (absent or 0: every cube)."""
+    ceilings, slow_floors = ceilings or {}, slow_floors or {}
     lines = [
         "# Teacher (privileged PPO): a pair of direction specialists, ORCA v1 cube rotation about z (MuJoCo)",
         "",
@@ -223,9 +230,11 @@ def card(
             for name, floor in floors.items()
         ],
         *[
-            f"Commands up to {ceiling:g} rad/s with a {SIGN_NAMES[name.split('_')[0]]} command, on cubes below "
-            f"every larger-cube floor, go to `{name}` ({runs[name]}, {member_config(name, floors)}, trained on "
-            f"{trained_speeds(runs[name])} commands): the pair routes each env by its goal's |omega*_z|."
+            f"Commands up to {ceiling:g} rad/s with a {SIGN_NAMES[name.split('_')[0]]} command, on cubes "
+            + (f"from {slow_floors[name]:g} mm up, " if slow_floors.get(name) else "")
+            + f"below every larger-cube floor, go to `{name}` ({runs[name]}, {member_config(name, floors)}, trained "
+            f"on {trained_sizes(runs[name])} cubes and {trained_speeds(runs[name])} commands): the pair routes each "
+            "env by its goal's |omega*_z| and p*_z."
             for name, ceiling in ceilings.items()
         ],
         *[

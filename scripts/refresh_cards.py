@@ -1,7 +1,7 @@
 """Measure the shipped PPO and PT cards' evaluation tables again under the current protocol.
 
 ``python scripts/refresh_cards.py policies/proprio_ppo policies/extero_ppo policies/pt_joint policies/pt_motor``:
-each folder's ``eval.json``, table and summary line from ``orca-lerobot evaluate`` on its cubes; the
+each folder's ``eval.json``, table and summary line from ``orca-lerobot evaluate`` on the target cells; the
 rest of the card (how it was trained, its commands) stays. For a change of the protocol, when the
 runs that shipped them are not here (``ship-policy`` rewrites a whole card from its run).
 """
@@ -9,6 +9,7 @@ runs that shipped them are not here (``ship-policy`` rewrites a whole card from 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 
 from orca_lerobot.protocol import PROTOCOL
 from orca_lerobot.rollout.trials import format_metrics
@@ -23,9 +24,9 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--seed", type=int, default=PROTOCOL.seed)
     args = p.parse_args(argv)
     for folder in args.folders:
-        results = refresh_evaluation(folder, args.trials, args.seconds, args.seed)
-        for cube, r in results.items():
-            print(f"{folder} {cube} mm: {format_metrics(r)}")
+        protocol = dataclasses.replace(PROTOCOL, trials=args.trials, seconds=args.seconds, seed=args.seed)
+        for key, r in refresh_evaluation(folder, protocol).items():
+            print(f"{folder} {key}: {format_metrics(r)}")
 
 
 if __name__ == "__main__":

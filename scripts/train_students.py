@@ -260,14 +260,18 @@ def _num(x: float | None, fmt: str = ".2f") -> str:
 
 
 def summary_table(rows: dict[str, dict]) -> str:
-    lines = ["| run | status | steps | final loss | 55 mm RPM | 65 mm RPM |", "|---|---|---|---|---|---|"]
+    cells = ("55mm_+z_1.5", "55mm_-z_1.5", "65mm_+z_1.5")
+    lines = [
+        "| run | status | steps | final loss | " + " | ".join(f"{c.replace('_', ' ')} RPM" for c in cells) + " |",
+        "|---|---|---|---|" + "---|" * len(cells),
+    ]
     for name, r in rows.items():
         rpm = [
             f"{_num(r.get(f'rpm_{c}'))} ± {_num(r.get(f'rpm_{c}_std'))}" if r.get(f"rpm_{c}") is not None else "—"
-            for c in (55, 65)
+            for c in cells
         ]
         lines.append(
-            f"| {name} | {r['status']} | {r.get('steps') or '—'} | {_num(r.get('loss'), '.4f')} | {rpm[0]} | {rpm[1]} |"
+            f"| {name} | {r['status']} | {r.get('steps') or '—'} | {_num(r.get('loss'), '.4f')} | {' | '.join(rpm)} |"
         )
     return "\n".join(lines)
 

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 import torch
 
+from orca_lerobot.eval.stats import fmt_ci
 from orca_lerobot.eval.tables import pt_train_flags
-from orca_lerobot.rollout.trials import mean_pm_std
+from orca_lerobot.protocol import target_protocols
 
 NAME = "pt_motor_w3"  # a variant with a non-default window, so the card's title says which
 TINY = [  # a tiny network (make_report's QUICK_PT_FLAGS): plumbing, not learning
@@ -44,7 +45,7 @@ def shipped(tiny_dataset, tmp_path_factory):
             "--seed=0",
         ]
     )
-    return run, ship(run, tmp / "policies" / NAME, trials=1, seconds=1.0)
+    return run, ship(run, tmp / "policies" / NAME, trials=1, seconds=1.0, cache_dir=tmp / "evals")
 
 
 def test_shipped_folder_acts_as_the_run(shipped):
@@ -85,12 +86,13 @@ def test_card_holds_the_measured_numbers_and_the_train_command(shipped, tiny_dat
     run, out = shipped
     card = (out / "README.md").read_text()
     results = json.loads((out / "eval.json").read_text())
-    assert set(results) == {"55", "65"}
-    for cube, r in results.items():
-        row = f"| {cube} mm | " + " | ".join(mean_pm_std(r, k) for k in ("rpm", "ra", "dfsr", "dc")) + " |"
-        assert row in card
-        assert f"orca-lerobot evaluate --policy {out} --cube {cube} --trials 1 --seconds 1" in card
-        assert f"lerobot-eval --policy.path={out} --env.type=orca_cube --env.cube_size_mm={cube}" in card
+    assert set(results) == set(target_protocols())  # the issues' target and tracking cells
+    for key, r in results.items():
+        cube, d, speed = key.split("_")
+        assert f"| {cube} | {d[0]}{float(speed):.1f} | {fmt_ci(r['ci95']['rpm'], 2)} |" in card
+    assert f"orca-lerobot evaluate --policy {out} --cube C --speed S --direction D --trials 1 --seconds 1" in card
+    assert f"lerobot-eval --policy.path={out} --env.type=orca_cube --env.cube_size_mm=55 --env.speed=1.5" in card
+    assert card.count("Summary (RPM, drops a trial): 45mm +z 1.5 ") == 1
     assert card.startswith("# PT-Motor (T = 3): ") and f"`{NAME}`" in card
     assert "Trained 6 steps, batch 8" in card and "![loss curve](loss_curve.png)" in card
     assert f"`local/tiny` at `{tiny_dataset['root']}`: {tiny_dataset['episodes']} episodes" in card

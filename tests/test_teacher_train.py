@@ -83,10 +83,10 @@ def test_sigkill_then_resume_loses_at_most_one_checkpoint_interval(tmp_path):
     # shipping: weights, config, curve and a card with the measured numbers and their commands
     from orca_lerobot.ship.run import ship
 
-    shipped = ship(run, tmp_path / "policies" / "teacher", trials=1, seconds=1.0)
+    shipped = ship(run, tmp_path / "policies" / "teacher", trials=1, seconds=1.0, cache_dir=tmp_path / "evals")
     card = (shipped / "README.md").read_text()
     assert (shipped / "model.safetensors").exists() and (shipped / "learning_curve.csv").exists()
-    assert "| 55 mm |" in card and "| 65 mm |" in card and "orca-lerobot evaluate --policy" in card
+    assert "| 55mm | +1.5 |" in card and "| 65mm | -1.5 |" in card and "orca-lerobot evaluate --policy" in card
     # without --resume an existing run is not overwritten
     r = subprocess.run(
         [CLI, "train-teacher", f"--run_dir={run}", "--max_iterations=1", *TINY],

@@ -14,12 +14,10 @@ import json
 from pathlib import Path
 
 from orca_lerobot.eval.cache import CACHE_DIR
-from orca_lerobot.eval.cell import evaluate_cell
-from orca_lerobot.eval.stats import fmt_ci
-from orca_lerobot.protocol import PROTOCOL, EvalProtocol, target_protocols
+from orca_lerobot.protocol import PROTOCOL, EvalProtocol
 from orca_lerobot.rollout.load import check_finite_weights
 from orca_lerobot.rollout.pair_policy import PAIR_MEMBERS, export_pair
-from orca_lerobot.ship.common import COMMAND_PATH
+from orca_lerobot.ship.common import eval_section, evaluate_targets, summary_line
 from orca_lerobot.teacher.resume_command import resume_command
 
 # The config each specialist trains from (``--resume`` continues its run).
@@ -140,10 +138,7 @@ def ship_pair(
             if (run / f).exists():
                 (out / member / f).write_bytes((run / f).read_bytes())
     plot_curves({m: out / m / "learning_curve.csv" for m in by_member}, out / "learning_curve.png", floors, ceilings)
-    cells = {
-        key: evaluate_cell(out, p, progress=False, cache_dir=cache_dir) for key, p in target_protocols(protocol).items()
-    }
-    (out / "eval.json").write_text(json.dumps(cells, indent=1, allow_nan=False) + "\n")
+    cells = evaluate_targets(out, protocol, cache_dir)
     (out / "README.md").write_text(card(out, by_member, cells, protocol, floors, ceilings, slow_floors))
     return out
 
@@ -195,10 +190,6 @@ def plot_curves(
     return png
 
 
-def _cell(r: dict, key: str, digits: int = 2) -> str:
-    return fmt_ci(r["ci95"][key], digits)
-
-
 def member_config(name: str, floors: dict[str, float]) -> str:
     """The config a member's run trains from: the cube-size recipe, or its sign's."""
     return SIZE_CONFIG if name in floors else CONFIGS[name.split("_")[0]]
@@ -245,24 +236,9 @@ def card(
         "",
         "![learning curves](learning_curve.png)",
         "",
-        f"## Evaluation (simulation, training world; deterministic actions, {protocol.trials} trials x "
-        f"{protocol.seconds:g} s per cell, seeds {protocol.seed}+, {COMMAND_PATH}, DR and sensor models on; "
-        "mean [95% bootstrap interval])",
+        *eval_section(cells, out, protocol),
         "",
-        "| cube | command (rad/s) | RPM | omega_z (rad/s) | RA (%) | DFSR (%) | DC per trial |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for name, r in cells.items():
-        cube, d, speed = name.split("_")
-        lines.append(
-            f"| {cube} | {d[0]}{float(speed):.1f} | {_cell(r, 'rpm')} | {_cell(r, 'omega_z', 3)} | "
-            f"{_cell(r, 'ra', 1)} | {_cell(r, 'dfsr', 1)} | {_cell(r, 'dc')} |"
-        )
-    lines += [
-        "",
-        "Each row: `orca-lerobot evaluate --policy "
-        f"{out} --cube C --speed S --direction D --trials {protocol.trials} --seconds {protocol.seconds:g} "
-        f"--seed {protocol.seed} --json F` (cached in reports/evals/).",
+        summary_line(cells),
         "",
         "Continue training (each run's checkpoint is local state: `runs/` is out of git), then ship again:",
         "",

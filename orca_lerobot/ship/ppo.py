@@ -1,6 +1,6 @@
 """A PPO run of ``train-teacher`` (its exported ``policy/``) into ``policies/<name>`` with its card.
 
-The card holds only measured numbers: the protocol on the 55 mm and 65 mm cubes (ship.common),
+The card holds only measured numbers: the issues' target cells under the protocol (ship.common),
 the training curve, the training budget and the commands that made each number.
 """
 
@@ -10,9 +10,10 @@ import json
 import shutil
 from pathlib import Path
 
-from orca_lerobot.protocol import PROTOCOL
+from orca_lerobot.eval.cache import CACHE_DIR
+from orca_lerobot.protocol import PROTOCOL, EvalProtocol
 from orca_lerobot.rollout.load import check_finite_weights
-from orca_lerobot.ship.common import eval_commands, eval_section, evaluate_cubes, summary_line
+from orca_lerobot.ship.common import eval_section, evaluate_targets, summary_line
 from orca_lerobot.student.train import last_pretrained
 from orca_lerobot.teacher.resume_command import resume_command
 
@@ -27,9 +28,8 @@ CONFIGS = {
 def ship_ppo(
     run_dir: str | Path,
     out: str | Path,
-    trials: int = PROTOCOL.trials,
-    seconds: float = PROTOCOL.seconds,
-    seed: int = PROTOCOL.seed,
+    protocol: EvalProtocol = PROTOCOL,
+    cache_dir: Path = CACHE_DIR,
 ) -> Path:
     """Ship a train-teacher run (its exported ``run_dir/policy``) into ``out``."""
     run_dir, out = Path(run_dir), Path(out)
@@ -49,8 +49,8 @@ def ship_ppo(
     if (out / "learning_curve.csv").exists():
         plot_learning_curve(out / "learning_curve.csv", out / "learning_curve.png")
     cfg = json.loads((out / "config.json").read_text())
-    results = evaluate_cubes(out, trials, seconds, seed)
-    (out / "README.md").write_text(card(out, run_dir, cfg, results, trials, seconds, seed))
+    cells = evaluate_targets(out, protocol, cache_dir)
+    (out / "README.md").write_text(card(out, run_dir, cfg, cells, protocol))
     return out
 
 
@@ -81,7 +81,7 @@ def plot_learning_curve(csv_path: Path, png: Path) -> Path:
     return png
 
 
-def card(out: Path, run_dir: Path, cfg: dict, results: dict, trials: int, seconds: float, seed: int) -> str:
+def card(out: Path, run_dir: Path, cfg: dict, cells: dict, protocol: EvalProtocol) -> str:
     actor = cfg["actor"]
     tc = cfg.get("train_config", {})
     lines = [
@@ -94,16 +94,15 @@ def card(out: Path, run_dir: Path, cfg: dict, results: dict, trials: int, second
         "",
         "![learning curve](learning_curve.png)",
         "",
-        *eval_section(results, trials, seconds, seed),
+        *eval_section(cells, out, protocol),
+        "",
+        summary_line(cells),
         "",
         "Commands:",
         "",
         "```bash",
-        *eval_commands(out, trials, seconds, seed),
         f"{resume_command(CONFIGS[actor], run_dir, tc)}  # continue training",
         "```",
-        "",
-        summary_line(results),
         "",
     ]
     return "\n".join(lines)

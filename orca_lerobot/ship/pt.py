@@ -18,9 +18,10 @@ import shutil
 from pathlib import Path
 
 from orca_lerobot.data.fingerprint import read_training_data
-from orca_lerobot.protocol import PROTOCOL
+from orca_lerobot.eval.cache import CACHE_DIR
+from orca_lerobot.protocol import PROTOCOL, EvalProtocol
 from orca_lerobot.rollout.load import check_finite_weights
-from orca_lerobot.ship.common import CUBES, eval_commands, eval_section, evaluate_cubes, summary_line
+from orca_lerobot.ship.common import TARGET_KEYS, eval_section, evaluate_targets, summary_line
 from orca_lerobot.student.train import last_pretrained, last_step
 from orca_lerobot.student.variants import VARIANT_KEYS, variant_name, variant_title
 
@@ -51,9 +52,8 @@ def is_pt_run(run_dir: str | Path) -> bool:
 def ship_pt(
     run_dir: str | Path,
     out: str | Path,
-    trials: int = PROTOCOL.trials,
-    seconds: float = PROTOCOL.seconds,
-    seed: int = PROTOCOL.seed,
+    protocol: EvalProtocol = PROTOCOL,
+    cache_dir: Path = CACHE_DIR,
 ) -> Path:
     run_dir, out = Path(run_dir), Path(out)
     src = last_pretrained(run_dir)
@@ -74,10 +74,10 @@ def ship_pt(
         if rows:
             plot_loss_curve(rows, out / "loss_curve.png")
     steps = last_step(run_dir)
-    results = evaluate_cubes(out, trials, seconds, seed)
+    cells = evaluate_targets(out, protocol, cache_dir)
     train_cfg = json.loads((out / "train_config.json").read_text()) if (out / "train_config.json").is_file() else {}
     policy_cfg = json.loads((out / "config.json").read_text())
-    text = card(out, run_dir, policy_cfg, train_cfg, rows, steps, results, trials, seconds, seed)
+    text = card(out, run_dir, policy_cfg, train_cfg, rows, steps, cells, protocol)
     (out / "README.md").write_text(text)
     return out
 
@@ -231,13 +231,16 @@ def final_losses(rows: list[dict[str, str]]) -> str:
     return f"{terms} (step {last['step']}, one training batch; `loss_curve.csv`)"
 
 
-def lerobot_eval_commands(out: Path, trials: int, seconds: float, seed: int) -> list[str]:
-    return [
-        f"lerobot-eval --policy.path={out} --env.type=orca_cube --env.cube_size_mm={cube} "
-        f"--env.episode_seconds={seconds:g} --eval.n_episodes={trials} --eval.batch_size={trials} --seed={seed} "
-        f"--env.metrics_log=outputs/eval/{out.name}_{cube}mm.jsonl --policy.device=cpu"
-        for cube in CUBES
-    ]
+def lerobot_eval_command(out: Path, protocol: EvalProtocol) -> str:
+    """``lerobot-eval`` on the protocol's 55 mm +z cell (``--env.cube_size_mm`` and the signed
+    ``--env.speed`` choose another)."""
+    p = protocol
+    return (
+        f"lerobot-eval --policy.path={out} --env.type=orca_cube --env.cube_size_mm={p.cube_size_mm:g} "
+        f"--env.speed={p.signed_speed:g} --env.episode_seconds={p.seconds:g} --eval.n_episodes={p.trials} "
+        f"--eval.batch_size={p.trials} --seed={p.seed} --env.metrics_log=outputs/eval/{out.name}.jsonl "
+        "--policy.device=cpu"
+    )
 
 
 def card(
@@ -247,10 +250,8 @@ def card(
     train_cfg: dict,
     rows: list[dict[str, str]],
     steps: int | None,
-    results: dict,
-    trials: int,
-    seconds: float,
-    seed: int,
+    cells: dict,
+    protocol: EvalProtocol,
 ) -> str:
     name = report_name(policy_cfg)
     steps = steps if steps is not None else (int(rows[-1]["step"]) if rows else None)
@@ -281,20 +282,19 @@ def card(
         "```",
         "",
         *(["![loss curve](loss_curve.png)", ""] if (out / "loss_curve.png").exists() else []),
-        *eval_section(results, trials, seconds, seed),
+        *eval_section(cells, out, protocol),
+        "",
+        summary_line(cells),
         "",
         "Commands (`lerobot-eval` runs the same env through LeRobot's own loop, with its own seeding, and logs "
         "each episode's metrics to the jsonl file):",
         "",
         "```bash",
-        *eval_commands(out, trials, seconds, seed),
-        *lerobot_eval_commands(out, trials, seconds, seed),
+        lerobot_eval_command(out, protocol),
         "```",
         "",
         "In Python: `PTPolicy.from_pretrained(...)` (`orca_lerobot.policies.pt.modeling_pt`) with "
         "`lerobot.policies.factory.make_pre_post_processors(config, pretrained_path=...)`.",
-        "",
-        summary_line(results),
         "",
     ]
     return "\n".join(lines)
@@ -302,13 +302,13 @@ def card(
 
 # ---------------------------------------------------------------------------------------------- reading it back
 def shipped_summary(folder: str | Path) -> dict:
-    """Steps, final loss and the RPM per cube of a shipped PT folder (None where absent)."""
+    """Steps, final loss and the RPM of each target cell of a shipped PT folder (None where absent)."""
     folder = Path(folder)
     rows = read_curve(folder / "loss_curve.csv") if (folder / "loss_curve.csv").is_file() else []
     ev = json.loads((folder / "eval.json").read_text()) if (folder / "eval.json").is_file() else {}
     return {
         "steps": int(rows[-1]["step"]) if rows else None,
         "loss": float(rows[-1]["loss"]) if rows else None,
-        **{f"rpm_{c}": ev[str(c)]["rpm"]["mean"] if str(c) in ev else None for c in CUBES},
-        **{f"rpm_{c}_std": ev[str(c)]["rpm"]["std"] if str(c) in ev else None for c in CUBES},
+        **{f"rpm_{k}": ev[k]["rpm"]["mean"] if k in ev else None for k in TARGET_KEYS},
+        **{f"rpm_{k}_std": ev[k]["rpm"]["std"] if k in ev else None for k in TARGET_KEYS},
     }

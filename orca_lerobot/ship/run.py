@@ -11,7 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from orca_lerobot.protocol import PROTOCOL
+from orca_lerobot.eval.cache import CACHE_DIR
+from orca_lerobot.protocol import PROTOCOL, EvalProtocol
 from orca_lerobot.ship.pair import ship_pair
 from orca_lerobot.ship.ppo import ship_ppo
 from orca_lerobot.ship.pt import is_pt_run, ship_pt
@@ -45,7 +46,9 @@ def ship(
     slow_run: list[str | Path] = (),
     slow_max_speed: list[float] = (),
     slow_from_mm: list[float] = (),
+    cache_dir: Path = CACHE_DIR,
 ) -> Path:
+    """``cache_dir``: where the card's evaluation records go (the report reads them there)."""
     runs = [Path(runs)] if isinstance(runs, str | Path) else [Path(r) for r in runs]
     if (large_run or slow_run) and len(runs) != 2:
         raise ValueError("--large_run, --slow_run: a specialist joins a teacher pair (two --run)")
@@ -55,12 +58,13 @@ def ship(
         raise ValueError(f"--slow_run and --slow_max_speed go in pairs: got {len(slow_run)} and {len(slow_max_speed)}")
     if slow_from_mm and len(slow_from_mm) != len(slow_run):
         raise ValueError(f"--slow_from_mm: one per --slow_run or none, got {len(slow_from_mm)} for {len(slow_run)}")
+    protocol = EvalProtocol(trials=trials, seconds=seconds, seed=seed)
     if len(runs) == 2:
         sized = list(zip(large_run, large_from_mm, strict=True))
         slow = list(zip(slow_run, slow_max_speed, slow_from_mm or [0.0] * len(slow_run), strict=True))
-        return ship_pair(runs, out, sized=sized, slow=slow)
+        return ship_pair(runs, out, protocol, cache_dir, sized=sized, slow=slow)
     if len(runs) != 1:
         raise ValueError(f"--run: one run, or a +z and a -z run for the teacher pair; got {len(runs)}")
     if is_pt_run(runs[0]):
-        return ship_pt(runs[0], out, trials=trials, seconds=seconds, seed=seed)
-    return ship_ppo(runs[0], out, trials=trials, seconds=seconds, seed=seed)
+        return ship_pt(runs[0], out, protocol, cache_dir)
+    return ship_ppo(runs[0], out, protocol, cache_dir)

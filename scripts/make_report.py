@@ -40,6 +40,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
 
+from orca_lerobot.data.fingerprint import read_training_data  # noqa: E402
 from orca_lerobot.eval import (  # noqa: E402
     claims,
     filmstrip,
@@ -185,6 +186,34 @@ class Policy:
     name: str
     seeds: list[tuple[str, str | None]]
     origin: str  # where its weights are: a folder, "records only", or "throwaway (quick mode)"
+    left_out: list[str] = dataclasses.field(default_factory=list)  # seeds of another dataset than seed 0's
+
+
+def trained_on(record_name: str, folder: str | None, cache_dir: Path) -> str | None:
+    """The content fingerprint of the dataset a seed trained on: its folder's ``dataset.json``, or
+    (records only) what its committed records say; None where neither says."""
+    if folder is not None:
+        return (read_training_data(folder) or {}).get("fingerprint")
+    for path in sorted((cache_dir / record_name).glob("*.json")):
+        training = json.loads(path.read_text()).get("training") or {}
+        if training.get("dataset_fingerprint"):
+            return training["dataset_fingerprint"]
+    return None
+
+
+def same_dataset(seeds: list[tuple[str, str | None]], cache_dir: Path) -> tuple[list, list[str]]:
+    """The seeds trained on seed 0's dataset, and the names of those left out: seeds of one variant
+    on different data are different students, not one variant's spread (a seed that says nothing
+    stays)."""
+    first = trained_on(*seeds[0], cache_dir)
+    keep, left = seeds[:1], []
+    for rec, folder in seeds[1:]:
+        other = trained_on(rec, folder, cache_dir)
+        if first and other and other != first:
+            left.append(rec)
+        else:
+            keep.append((rec, folder))
+    return keep, left
 
 
 def extra_seed(path: Path, name: str) -> int | None:
@@ -212,7 +241,10 @@ def find_policies(args: argparse.Namespace, cache_dir: Path) -> dict[str, Policy
         records = [p for p in sorted(cache_dir.glob(f"{name}_s*")) if p.is_dir() and extra_seed(p, name)]
         seeds += [(p.name, None) for p in records if p.name not in runs]
         seeds[1:] = sorted(seeds[1:], key=lambda s: extra_seed(Path(s[0]), name))
-        out[name] = Policy(name, seeds, str(main) if main else "records only")
+        seeds, left = same_dataset(seeds, cache_dir)
+        if left:
+            print(f"make_report: {name}: {', '.join(left)} left out: trained on another dataset than seed 0")
+        out[name] = Policy(name, seeds, str(main) if main else "records only", left)
     return out
 
 
@@ -446,7 +478,12 @@ def write_readme(out: Path, args, budget, policies, made, res: Results, parts: d
             "",
         ]
     L += ["## Policies", "", "| Name | Weights | Seeds |", "|---|---|---|"]
-    L += [f"| `{n}` | {p.origin} | {len(p.seeds)} |" for n, p in policies.items()]
+    L += [
+        f"| `{n}` | {p.origin} | {len(p.seeds)}"
+        + (f" ({', '.join(p.left_out)} left out: trained on another dataset than seed 0)" if p.left_out else "")
+        + " |"
+        for n, p in policies.items()
+    ]
     L += [""]
     pics = parts.get("pictures") or {}
     L += ["## The cube turning (PT-Joint)", ""]

@@ -120,6 +120,28 @@ def test_a_fresh_clone_reports_the_extra_seeds_from_their_committed_records(tmp_
     assert [n for n, _ in mr.find_policies(args, tmp_path / "absent")["pt_joint"].seeds] == ["pt_joint", "pt_joint_s2"]
 
 
+def test_seeds_trained_on_another_dataset_than_seed_0_are_not_pooled_with_it(tmp_path, capsys):
+    """A variant's seed 0 retrained on new data while seeds 1-2 are records of the old: pooling them
+    would report two different students as one variant's spread."""
+    evals = tmp_path / "evals"
+    for rec, fingerprint in (
+        ("pt_joint", "new"),
+        ("pt_joint_s1", "old"),
+        ("pt_joint_s2", "new"),
+        ("pt_joint_s3", None),
+    ):
+        (evals / rec).mkdir(parents=True)
+        training = {"dataset_fingerprint": fingerprint} if fingerprint else None
+        (evals / rec / "nominal_sim_0.json").write_text(json.dumps({"training": training}))
+    empty = str(tmp_path / "none")
+    mr = _make_report()
+    args = mr.parse(["--policies", empty, "--students", empty, "--train-root", empty])
+    policy = mr.find_policies(args, evals)["pt_joint"]
+    assert [n for n, _ in policy.seeds] == ["pt_joint", "pt_joint_s2", "pt_joint_s3"]  # s3 says nothing: kept
+    assert policy.left_out == ["pt_joint_s1"]
+    assert "pt_joint: pt_joint_s1 left out: trained on another dataset than seed 0" in capsys.readouterr().out
+
+
 def test_quick_report_end_to_end(tmp_path, capsys):
     out = tmp_path / "report"
     empty = str(tmp_path / "none")

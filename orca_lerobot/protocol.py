@@ -61,9 +61,14 @@ TARGET_CELLS = [(cube, PROTOCOL.speed, d) for cube in (45, 55, 65) for d in DIRE
 TRACKING_CELLS = [(PROTOCOL.cube_size_mm, speed, d) for speed in (0.5, 1.0) for d in DIRECTIONS]
 
 
+def cell_key(cube_mm: float, speed: float, direction: str) -> str:
+    """A target or tracking cell's key in the cards and their ``eval.json`` (``55mm_+z_1.5``)."""
+    return f"{cube_mm:g}mm_{direction}_{speed:g}"
+
+
 def target_protocols(base: EvalProtocol = PROTOCOL) -> dict[str, EvalProtocol]:
-    """The target and tracking cells as protocols, keyed ``55mm_+z_1.5`` (the cards' and JSONs' key)."""
+    """The target and tracking cells as protocols, keyed by ``cell_key``."""
     return {
-        f"{cube:g}mm_{d}_{speed:g}": dataclasses.replace(base, cube_size_mm=float(cube), speed=speed, direction=d)
+        cell_key(cube, speed, d): dataclasses.replace(base, cube_size_mm=float(cube), speed=speed, direction=d)
         for cube, speed, d in TARGET_CELLS + TRACKING_CELLS
     }

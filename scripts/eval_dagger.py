@@ -30,7 +30,7 @@ import scipy.stats as sps
 
 from orca_lerobot.eval import runner
 from orca_lerobot.eval.stats import bonferroni, compare_paired, fmt_ci
-from orca_lerobot.protocol import PROTOCOL, TARGET_CELLS, target_protocols
+from orca_lerobot.protocol import PROTOCOL, TARGET_CELLS, cell_key, target_protocols
 from orca_lerobot.student.train import is_finished, last_pretrained
 
 
@@ -137,7 +137,7 @@ def main() -> None:
     records = {k: done[c] for k, c in cells.items()}
 
     m = len(protocols)
-    rpm_cells = {f"{c:g}mm_{d}_{s:g}" for c, s, d in TARGET_CELLS}  # the rest are tracking cells
+    rpm_cells = {cell_key(*cell) for cell in TARGET_CELLS}  # the rest are tracking cells
     rows = []
     for key in protocols:
         metric = "rpm" if key in rpm_cells else "omega_z"

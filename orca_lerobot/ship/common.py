@@ -10,12 +10,12 @@ from orca_lerobot.command import EMA_ALPHA, MAX_STEP_RAD
 from orca_lerobot.eval.cache import CACHE_DIR
 from orca_lerobot.eval.cell import evaluate_cell
 from orca_lerobot.eval.stats import fmt_ci
-from orca_lerobot.protocol import PROTOCOL, TARGET_CELLS, EvalProtocol, target_protocols
+from orca_lerobot.protocol import PROTOCOL, TARGET_CELLS, EvalProtocol, cell_key, target_protocols
 
 # What every evaluation applies to a policy's targets, as the hand does (the cards say it: before
 # 2026-12-24 evaluations went without the rate limit).
 COMMAND_PATH = f"the hand's command path (EMA {EMA_ALPHA:g}, at most {MAX_STEP_RAD:g} rad a tick)"
-TARGET_KEYS = [f"{cube:g}mm_{d}_{speed:g}" for cube, speed, d in TARGET_CELLS]  # the summary's cells
+TARGET_KEYS = [cell_key(*cell) for cell in TARGET_CELLS]  # the summary's cells
 
 
 def evaluate_targets(out: Path, protocol: EvalProtocol = PROTOCOL, cache_dir: Path = CACHE_DIR) -> dict[str, dict]:

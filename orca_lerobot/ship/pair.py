@@ -240,7 +240,8 @@ def card(
         "",
         summary_line(cells),
         "",
-        "Continue training (each run's checkpoint is local state: `runs/` is out of git), then ship again:",
+        "Continue training, then ship again (each needs its run's `checkpoint.safetensors`: `runs/` is local "
+        "state, and git keeps only some members' checkpoints, force-added):",
         "",
         "```bash",
         *[resume_command(member_config(m, floors), run, train_config(run)) for m, run in runs.items()],

@@ -42,12 +42,15 @@ report: setup
 report-quick: setup
 	$(PY) scripts/make_report.py --mode quick
 
-# Every PT student of the report (train-pt, CPU budget) at training seeds 0-2: seed 0 with its card,
-# pt_joint and pt_motor to policies/<name>, the ablations to outputs/students/<name>; seeds 1-2 in
-# outputs/train/<name>_s<k> (all out of git but policies/; the report reads their committed records
-# under reports/evals/<name>[_s<k>]/ when the weights are not here). Finished runs are reused.
+# Every PT student of the report (train-pt, CPU budget) at training seeds 0-2 on the dataset the
+# shipped PT-Joint and PT-Motor were trained on, DAgger's round 0 (orca-lerobot distill writes it):
+# seed 0 with its card, pt_joint and pt_motor to policies/<name> (skipped when shipped from the same
+# data), the ablations to outputs/students/<name>; seeds 1-2 in outputs/train/<name>_s<k> (all out
+# of git but policies/; the report reads their committed records under reports/evals/<name>[_s<k>]/
+# when the weights are not here). Finished runs are reused.
+STUDENT_DATA := outputs/distill/pt_joint/datasets/round0
 students: setup
-	$(PY) scripts/train_students.py --dataset-root outputs/datasets/orca_teacher_55mm --repo-id local/orca_teacher_55mm --seeds 0 1 2
+	$(PY) scripts/train_students.py --dataset-root $(STUDENT_DATA) --repo-id local/distill_pt_joint_round0 --seeds 0 1 2
 
 # The whole distillation (issue 14): the DAgger rounds of configs/distill/pt_joint.yaml (each
 # round's student at seeds 0-2), every other PT variant over training seeds 0-2 on the final

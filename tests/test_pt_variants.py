@@ -78,8 +78,9 @@ def test_train_students_builds_every_command_from_the_variant_files(capsys, tmp_
         assert cfg.policy.optimizer_lr == budget["policy.optimizer_lr"] and cfg.seed == seed
         assert cfg.output_dir == Path(f"outputs/train/{name}_s{seed}") and cfg.policy.dim_model == 64
     # the dry run: 33 train-pt commands, seed 0 of pt_joint and pt_motor shipped, nothing trained
-    # (into an empty train root: this checkout's own runs are not the test's)
-    args, extra = mod.parse(["--seeds", "0", "1", "2", "--train-root", str(tmp_path), "--policy.dim_model=64"])
+    # (into an empty train root and policy folders: this checkout's own runs and policies are not the test's)
+    roots = ["--train-root", str(tmp_path), "--policies", str(tmp_path / "policies"), "--students", str(tmp_path / "s")]
+    args, extra = mod.parse(["--seeds", "0", "1", "2", *roots, "--policy.dim_model=64"])
     todo = mod.plan(args, extra)
     assert len(todo) == 33
     capsys.readouterr()
@@ -90,7 +91,7 @@ def test_train_students_builds_every_command_from_the_variant_files(capsys, tmp_
     assert all(c[2:4] == ["orca_lerobot.cli", "train-pt"] for c in commands)
     shipped = [line for line in printed if line.startswith("#") and "-> " in line]
     assert sorted(line.split(":")[0] for line in shipped) == sorted(f"# {n}_s0" for n in PAPER_VARIANTS)
-    to_policies = [line.split(":")[0] for line in shipped if "-> policies/" in line]
+    to_policies = [line.split(":")[0] for line in shipped if f"-> {tmp_path / 'policies'}/" in line]
     assert sorted(to_policies) == ["# pt_joint_s0", "# pt_motor_s0"]  # the ablations: outputs/students/
 
 

@@ -23,8 +23,8 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--seconds", type=float, default=PROTOCOL.seconds)
     p.add_argument("--seed", type=int, default=PROTOCOL.seed)
     args = p.parse_args(argv)
+    protocol = dataclasses.replace(PROTOCOL, trials=args.trials, seconds=args.seconds, seed=args.seed)
     for folder in args.folders:
-        protocol = dataclasses.replace(PROTOCOL, trials=args.trials, seconds=args.seconds, seed=args.seed)
         for key, r in refresh_evaluation(folder, protocol).items():
             print(f"{folder} {key}: {format_metrics(r)}")
 

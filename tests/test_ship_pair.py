@@ -81,7 +81,9 @@ def test_a_slow_command_run_joins_the_pair_for_its_sign(tmp_path):
         cfg["train_config"]["sim"]["cube_size_range_mm"] = sizes
         (run / "policy" / "config.json").write_text(json.dumps(cfg))
     p = EvalProtocol(trials=1, seconds=0.5)
-    out = ship_pair([pos, neg], tmp_path / "teacher", p, tmp_path / "evals", slow=[(slow, 1.25), (slow_pos, 1.25, 50)])
+    out = ship_pair(
+        [pos, neg], tmp_path / "teacher", p, tmp_path / "evals", slow=[(slow, 1.25, 0), (slow_pos, 1.25, 50)]
+    )
     policy = load_policy(out)
     assert policy.max_speed["neg_upto1.25"] == 1.25 and policy.max_speed["neg"] == float("inf")
     assert policy.min_cube_mm["pos_50mm_upto1.25"] == 50.0 and policy.min_cube_mm["neg_upto1.25"] == 0.0
@@ -91,7 +93,7 @@ def test_a_slow_command_run_joins_the_pair_for_its_sign(tmp_path):
     assert "with a +z command, on cubes from 50 mm up, below every larger-cube floor, go to `pos_50mm_upto1.25`" in card
     assert "`neg_upto1.25`'s training only: a speed-tracking term at weight 60" in card
     with pytest.raises(ValueError, match="slow_max_speed"):
-        ship_pair([pos, neg], tmp_path / "t2", p, tmp_path / "evals", slow=[(slow, 0)])
+        ship_pair([pos, neg], tmp_path / "t2", p, tmp_path / "evals", slow=[(slow, 0, 0)])
 
 
 def test_ship_policy_flags_that_do_not_pair_are_refused_before_anything_is_written(tmp_path):

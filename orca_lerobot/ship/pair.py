@@ -96,11 +96,11 @@ def ship_pair(
     protocol: EvalProtocol = PROTOCOL,
     cache_dir: Path = CACHE_DIR,
     sized: list[tuple[str | Path, float]] | None = None,
-    slow: list[tuple[str | Path, float] | tuple[str | Path, float, float]] | None = None,
+    slow: list[tuple[str | Path, float, float]] | None = None,
 ) -> Path:
     """``sized``: more train-teacher runs, each with the smallest cube (mm) it takes for its sign;
-    ``slow``: more runs, each with the fastest command (rad/s) it takes for its sign and optionally
-    the smallest cube (mm; default 0, every cube)."""
+    ``slow``: more runs, each with the fastest command (rad/s) it takes for its sign and the
+    smallest cube (mm; 0: every cube)."""
     runs = [Path(r) for r in runs]
     by_member = {run_direction(r): r for r in runs}
     if set(by_member) != set(PAIR_MEMBERS):
@@ -114,12 +114,12 @@ def ship_pair(
             raise ValueError(f"--large_run: two {name} specialists (one run per sign and floor)")
         by_member[name], floors[name] = Path(run), float(floor)
     ceilings, slow_floors = {}, {}
-    for run, ceiling, *floor in slow or []:
+    for run, ceiling, floor in slow or []:
         if not 0 < float(ceiling) < float("inf"):
             raise ValueError(
                 f"--slow_max_speed: a slow-command specialist's fastest command must be > 0, got {ceiling}"
             )
-        floor = float(floor[0]) if floor else 0.0
+        floor = float(floor)
         if not 0 <= floor < float("inf"):
             raise ValueError(f"--slow_from_mm: a slow-command specialist's smallest cube must be >= 0 mm, got {floor}")
         name = speed_member(run_direction(Path(run)), float(ceiling), floor)

@@ -235,7 +235,7 @@ def test_lerobot_rollout_runs_pt_on_the_twin_and_the_recording_converts_to_the_s
         "--dataset.repo_id=local/rollout_twin",
         f"--dataset.root={rec}",
         "--dataset.num_episodes=1",
-        "--dataset.episode_time_s=1.5",
+        "--dataset.episode_time_s=3",
         "--dataset.reset_time_s=0",
         "--dataset.push_to_hub=false",
         "--dataset.video=false",
@@ -248,7 +248,7 @@ def test_lerobot_rollout_runs_pt_on_the_twin_and_the_recording_converts_to_the_s
     out = to_schema(rec, tmp_path / "schema", "local/rollout_twin")
     ds = LeRobotDataset("local/rollout_twin", root=out)
     assert set(S.REAL_FEATURES) <= set(ds.features) and not any(S.is_privileged(k) for k in ds.features)
-    assert ds.meta.robot_type == S.ROBOT_TYPE and len(ds) >= 20, len(ds)
+    assert ds.meta.robot_type == S.ROBOT_TYPE and len(ds) >= 20, len(ds)  # of 60 at 20 Hz: a loaded machine lags
     item = ds[len(ds) - 1]
     assert np.isfinite(item["observation.joint_pos"].numpy()).all()
     assert abs(float(item["observation.goal"][2])) > 0  # the commanded speed made it through

@@ -71,6 +71,22 @@ def test_a_large_cube_run_joins_the_pair_for_its_sign(tmp_path):
         ship_pair([pos, neg], tmp_path / "t3", p, tmp_path / "evals", sized=[(big, 60), (pos, 60)])
 
 
+def test_a_large_cube_run_of_the_minus_z_names_its_own_recipe(tmp_path):
+    """A -z member for the larger cubes is a -z run: its card line and resume command name the -z
+    config (not the +z cube-size recipe), and its training aids are said."""
+    aids = {"lock_joints": ["thumb_abd"], "lock_iterations": 826, "lock_release_std": 0.1}
+    pos, neg = _run(tmp_path, "pos_run", 1, 1), _run(tmp_path, "neg_run", -1, 2)
+    big = _run(tmp_path, "big_neg", -1, 3, **aids)
+    out = ship_pair([pos, neg], tmp_path / "teacher", EvalProtocol(trials=1, seconds=0.5), tmp_path / "evals",
+                    sized=[(big, 50)])
+    assert load_policy(out).min_cube_mm["neg_50mm"] == 50.0
+    card = (out / "README.md").read_text()
+    assert f"`neg_50mm` ({big}, configs/teacher_neg_fingers.yaml," in card
+    assert "`neg_50mm`'s training only: thumb_abd held at home until iteration 826" in card
+    resume = next(line for line in card.splitlines() if f"--run_dir={big}" in line)
+    assert "configs/teacher_neg_fingers.yaml" in resume and "teacher_large_cubes" not in resume
+
+
 def test_a_slow_command_run_joins_the_pair_for_its_sign(tmp_path):
     pos, neg = _run(tmp_path, "pos_run", 1, 1), _run(tmp_path, "neg_run", -1, 2)
     tracking = {"speed_tracking": {"weight": 60.0, "sigma": 0.2, "tau_s": 0.5}}

@@ -191,8 +191,10 @@ def plot_curves(
 
 
 def member_config(name: str, floors: dict[str, float]) -> str:
-    """The config a member's run trains from: the cube-size recipe, or its sign's."""
-    return SIZE_CONFIG if name in floors else CONFIGS[name.split("_")[0]]
+    """The config a member's run trains from: the +z cube-size recipe, or its sign's (a -z member for
+    the larger cubes is a -z run)."""
+    sign = name.split("_")[0]
+    return SIZE_CONFIG if name in floors and sign == "pos" else CONFIGS[sign]
 
 
 def card(
@@ -216,7 +218,7 @@ def card(
         f"latency, random pushes ({CONFIGS['pos']}, {CONFIGS['neg']}).",
         *[
             f"Cubes from {floor:g} mm with a {SIGN_NAMES[name.split('_')[0]]} command go to another actor, "
-            f"`{name}` ({runs[name]}, {SIZE_CONFIG}, trained on {trained_sizes(runs[name])} cubes): the pair "
+            f"`{name}` ({runs[name]}, {member_config(name, floors)}, trained on {trained_sizes(runs[name])} cubes): the pair "
             "routes each env by its goal's p*_z, which carries the cube's size."
             for name, floor in floors.items()
         ],
@@ -231,7 +233,7 @@ def card(
         *[
             f"{f'The {SIGN_NAMES[name]} specialist' if name in PAIR_MEMBERS else f'`{name}`'}'s training only: {aids}."
             for name in runs
-            if name not in floors and (aids := training_aids(runs[name]))
+            if (aids := training_aids(runs[name]))
         ],
         "",
         "![learning curves](learning_curve.png)",

@@ -77,8 +77,9 @@ def test_a_large_cube_run_of_the_minus_z_names_its_own_recipe(tmp_path):
     aids = {"lock_joints": ["thumb_abd"], "lock_iterations": 826, "lock_release_std": 0.1}
     pos, neg = _run(tmp_path, "pos_run", 1, 1), _run(tmp_path, "neg_run", -1, 2)
     big = _run(tmp_path, "big_neg", -1, 3, **aids)
-    out = ship_pair([pos, neg], tmp_path / "teacher", EvalProtocol(trials=1, seconds=0.5), tmp_path / "evals",
-                    sized=[(big, 50)])
+    out = ship_pair(
+        [pos, neg], tmp_path / "teacher", EvalProtocol(trials=1, seconds=0.5), tmp_path / "evals", sized=[(big, 50)]
+    )
     assert load_policy(out).min_cube_mm["neg_50mm"] == 50.0
     card = (out / "README.md").read_text()
     assert f"`neg_50mm` ({big}, configs/teacher_neg_fingers.yaml," in card

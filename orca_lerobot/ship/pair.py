@@ -218,8 +218,8 @@ def card(
         f"latency, random pushes ({CONFIGS['pos']}, {CONFIGS['neg']}).",
         *[
             f"Cubes from {floor:g} mm with a {SIGN_NAMES[name.split('_')[0]]} command go to another actor, "
-            f"`{name}` ({runs[name]}, {member_config(name, floors)}, trained on {trained_sizes(runs[name])} cubes): the pair "
-            "routes each env by its goal's p*_z, which carries the cube's size."
+            f"`{name}` ({runs[name]}, {member_config(name, floors)}, trained on {trained_sizes(runs[name])} cubes): "
+            "the pair routes each env by its goal's p*_z, which carries the cube's size."
             for name, floor in floors.items()
         ],
         *[

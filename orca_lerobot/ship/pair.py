@@ -242,11 +242,11 @@ def card(
         "",
         summary_line(cells),
         "",
-        "Continue training, then ship again (each needs its run's `checkpoint.safetensors`: `runs/` is local "
-        "state, and git keeps only some members' checkpoints, force-added):",
+        "Continue training, then ship again (one command per run; each needs its run's `checkpoint.safetensors`: "
+        "`runs/` is local state, and git keeps only some members' checkpoints, force-added):",
         "",
         "```bash",
-        *[resume_command(member_config(m, floors), run, train_config(run)) for m, run in runs.items()],
+        *dict.fromkeys(resume_command(member_config(m, floors), run, train_config(run)) for m, run in runs.items()),
         "```",
         "",
     ]

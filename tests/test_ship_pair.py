@@ -74,11 +74,11 @@ def test_a_large_cube_run_joins_the_pair_for_its_sign(tmp_path):
 def test_a_large_cube_run_of_the_minus_z_names_its_own_recipe(tmp_path):
     """A -z member for the larger cubes is a -z run: its card line and resume command name the -z
     config (not the +z cube-size recipe), its training aids are said, and a run serving two members
-    has one resume command."""
+    has one resume command and one line of training aids."""
     aids = {"lock_joints": ["thumb_abd"], "lock_iterations": 826, "lock_release_std": 0.1}
     pos, neg = _run(tmp_path, "pos_run", 1, 1), _run(tmp_path, "neg_run", -1, 2)
     big = _run(tmp_path, "big_neg", -1, 3, **aids)
-    slow = _run(tmp_path, "slow_neg", -1, 4)
+    slow = _run(tmp_path, "slow_neg", -1, 4, speed_tracking={"weight": 60.0, "sigma": 0.2, "tau_s": 0.5})
     cfg = json.loads((slow / "policy" / "config.json").read_text())
     cfg["train_config"]["sim"]["task"]["command"]["speed_range"] = [0.45, 1.3]
     (slow / "policy" / "config.json").write_text(json.dumps(cfg))
@@ -96,8 +96,10 @@ def test_a_large_cube_run_of_the_minus_z_names_its_own_recipe(tmp_path):
     assert "`neg_50mm`'s training only: thumb_abd held at home until iteration 826" in card
     resume = next(line for line in card.splitlines() if f"--run_dir={big}" in line)
     assert "configs/teacher_neg_fingers.yaml" in resume and "teacher_large_cubes" not in resume
-    # a run that serves two members is resumed by one command
+    # a run that serves two members is resumed by one command, and its training is said once
     assert sum(f"--run_dir={slow}" in line for line in card.splitlines()) == 1
+    assert "`neg_upto1.25` and `neg_50mm_upto1.25` share one run; its training only: a speed-tracking term" in card
+    assert card.count("a speed-tracking term at weight 60") == 1
 
 
 def test_a_slow_command_run_joins_the_pair_for_its_sign(tmp_path):

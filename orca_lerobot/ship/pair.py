@@ -197,6 +197,25 @@ def member_config(name: str, floors: dict[str, float]) -> str:
     return SIZE_CONFIG if name in floors and sign == "pos" else CONFIGS[sign]
 
 
+def members_by_run(runs: dict[str, Path]) -> dict[Path, list[str]]:
+    """Each run with the members it serves, in the members' order: one run can serve several (a slow
+    member repeated at each larger-cube floor)."""
+    grouped: dict[Path, list[str]] = {}
+    for name, run in runs.items():
+        grouped.setdefault(Path(run), []).append(name)
+    return grouped
+
+
+def members_of_one_run(names: list[str]) -> str:
+    """The card's subject for one run's members: "The -z specialist's", "`neg_50mm`'s", or
+    "`a` and `b` share one run; its"."""
+    labels = [f"the {SIGN_NAMES[n]} specialist" if n in PAIR_MEMBERS else f"`{n}`" for n in names]
+    if len(labels) == 1:
+        return labels[0][0].upper() + labels[0][1:] + "'s"
+    joined = ", ".join(labels[:-1]) + " and " + labels[-1]
+    return joined[0].upper() + joined[1:] + " share one run; its"
+
+
 def card(
     out: Path,
     runs: dict[str, Path],
@@ -231,9 +250,9 @@ def card(
             for name, ceiling in ceilings.items()
         ],
         *[
-            f"{f'The {SIGN_NAMES[name]} specialist' if name in PAIR_MEMBERS else f'`{name}`'}'s training only: {aids}."
-            for name in runs
-            if (aids := training_aids(runs[name]))
+            f"{members_of_one_run(names)} training only: {aids}."
+            for run, names in members_by_run(runs).items()
+            if (aids := training_aids(run))
         ],
         "",
         "![learning curves](learning_curve.png)",

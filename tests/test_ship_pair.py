@@ -102,6 +102,32 @@ def test_a_large_cube_run_of_the_minus_z_names_its_own_recipe(tmp_path):
     assert card.count("a speed-tracking term at weight 60") == 1
 
 
+def test_a_slow_member_from_a_cube_size_run_names_that_recipe(tmp_path):
+    """A run can serve a role other than the one it trained for (the large-cube run kept for the slow
+    commands on the large cubes): its card line and its one resume command name the recipe its
+    config is closest to, not its role's."""
+    pos, neg = _run(tmp_path, "pos_run", 1, 1), _run(tmp_path, "neg_run", -1, 2)
+    big = _run(tmp_path, "big_pos", 1, 3)
+    cfg = json.loads((big / "policy" / "config.json").read_text())
+    cfg["train_config"]["sim"].update({"cube_size_range_mm": [52, 66], "seed": 5000})
+    cfg["train_config"]["sim"]["task"]["curriculum"] = {"iterations": 0}
+    cfg["train_config"]["sim"]["task"]["command"]["speed_range"] = [0.5, 1.5]
+    (big / "policy" / "config.json").write_text(json.dumps(cfg))
+    out = ship_pair(
+        [pos, neg],
+        tmp_path / "teacher",
+        EvalProtocol(trials=1, seconds=0.5),
+        tmp_path / "evals",
+        sized=[(big, 63)],
+        slow=[(big, 1.25, 63)],
+    )
+    card = (out / "README.md").read_text()
+    assert f"`pos_63mm_upto1.25` ({big}, configs/teacher_large_cubes.yaml," in card
+    resumes = [line for line in card.splitlines() if f"--run_dir={big}" in line]
+    assert len(resumes) == 1 and "--config configs/teacher_large_cubes.yaml" in resumes[0]
+    assert "--sim.seed" not in resumes[0]
+
+
 def test_a_slow_command_run_joins_the_pair_for_its_sign(tmp_path):
     pos, neg = _run(tmp_path, "pos_run", 1, 1), _run(tmp_path, "neg_run", -1, 2)
     tracking = {"speed_tracking": {"weight": 60.0, "sigma": 0.2, "tau_s": 0.5}}

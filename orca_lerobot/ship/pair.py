@@ -18,7 +18,7 @@ from orca_lerobot.protocol import PROTOCOL, EvalProtocol
 from orca_lerobot.rollout.load import check_finite_weights
 from orca_lerobot.rollout.pair_policy import PAIR_MEMBERS, export_pair
 from orca_lerobot.ship.common import eval_section, evaluate_targets, summary_line
-from orca_lerobot.teacher.resume_command import resume_command
+from orca_lerobot.teacher.resume_command import overrides, resume_command
 
 # The config each specialist trains from (``--resume`` continues its run).
 # A resume command is the run's config relative to the file, so any file gives the right run.
@@ -190,11 +190,14 @@ def plot_curves(
     return png
 
 
-def member_config(name: str, floors: dict[str, float]) -> str:
-    """The config a member's run trains from: the +z cube-size recipe, or its sign's (a -z member for
-    the larger cubes is a -z run)."""
+def member_config(name: str, floors: dict[str, float], run: Path) -> str:
+    """The recipe a member's run trains from: of the teacher configs, the one its training config
+    differs from in the fewest flags (a slow member can be a cube-size run, a larger-cube member a
+    -z run); on a tie, its role's (the +z cube-size recipe for a +z floor, else its sign's)."""
     sign = name.split("_")[0]
-    return SIZE_CONFIG if name in floors and sign == "pos" else CONFIGS[sign]
+    role = SIZE_CONFIG if name in floors and sign == "pos" else CONFIGS[sign]
+    cfg = train_config(run)
+    return min(dict.fromkeys((role, *CONFIGS.values(), SIZE_CONFIG)), key=lambda c: len(overrides(c, cfg)))
 
 
 def members_by_run(runs: dict[str, Path]) -> dict[Path, list[str]]:
@@ -237,14 +240,14 @@ def card(
         f"latency, random pushes ({CONFIGS['pos']}, {CONFIGS['neg']}).",
         *[
             f"Cubes from {floor:g} mm with a {SIGN_NAMES[name.split('_')[0]]} command go to another actor, "
-            f"`{name}` ({runs[name]}, {member_config(name, floors)}, trained on {trained_sizes(runs[name])} cubes): "
+            f"`{name}` ({runs[name]}, {member_config(name, floors, runs[name])}, trained on {trained_sizes(runs[name])} cubes): "
             "the pair routes each env by its goal's p*_z, which carries the cube's size."
             for name, floor in floors.items()
         ],
         *[
             f"Commands up to {ceiling:g} rad/s with a {SIGN_NAMES[name.split('_')[0]]} command, on cubes "
             + (f"from {slow_floors[name]:g} mm up, " if slow_floors.get(name) else "")
-            + f"below every larger-cube floor, go to `{name}` ({runs[name]}, {member_config(name, floors)}, trained "
+            + f"below every larger-cube floor, go to `{name}` ({runs[name]}, {member_config(name, floors, runs[name])}, trained "
             f"on {trained_sizes(runs[name])} cubes and {trained_speeds(runs[name])} commands): the pair routes each "
             "env by its goal's |omega*_z| and p*_z."
             for name, ceiling in ceilings.items()
@@ -265,7 +268,7 @@ def card(
         "`runs/` is local state, and git keeps only some members' checkpoints, force-added):",
         "",
         "```bash",
-        *dict.fromkeys(resume_command(member_config(m, floors), run, train_config(run)) for m, run in runs.items()),
+        *dict.fromkeys(resume_command(member_config(m, floors, run), run, train_config(run)) for m, run in runs.items()),
         "```",
         "",
     ]

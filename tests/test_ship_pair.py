@@ -11,11 +11,14 @@ from orca_lerobot.ship.pair import ship_pair
 from orca_lerobot.teacher.policy import export_random_actor
 
 
-def _run(root, name: str, direction: int, seed: int, **train):
+def _run(root, name: str, direction: int, seed: int, sim=None, task=None, command=None, **train):
+    """A run folder whose export has a train config of its sign, with ``sim``/``task``/``command``
+    fields and the top-level ``train`` ones on top."""
     run = root / name
     export_random_actor(run / "policy", seed=seed)
     cfg = json.loads((run / "policy" / "config.json").read_text())
-    cfg["train_config"] = {"sim": {"task": {"command": {"random_sign": False, "direction": direction}}}, **train}
+    cmd = {"random_sign": False, "direction": direction, **(command or {})}
+    cfg["train_config"] = {"sim": {**(sim or {}), "task": {**(task or {}), "command": cmd}}, **train}
     (run / "policy" / "config.json").write_text(json.dumps(cfg))
     (run / "learning_curve.csv").write_text(
         "iteration,wall_minutes,env_steps,eval_rpm,eval_rpm_neg,eval_rpm_45,eval_rpm_65,eval_dc,eval_dc_neg\n"
@@ -53,10 +56,8 @@ def test_two_runs_of_one_sign_are_refused(tmp_path):
 
 
 def test_a_large_cube_run_joins_the_pair_for_its_sign(tmp_path):
-    pos, neg, big = _run(tmp_path, "pos_run", 1, 1), _run(tmp_path, "neg_run", -1, 2), _run(tmp_path, "big", 1, 3)
-    cfg = json.loads((big / "policy" / "config.json").read_text())
-    cfg["train_config"]["sim"]["cube_size_range_mm"] = [58, 68]
-    (big / "policy" / "config.json").write_text(json.dumps(cfg))
+    pos, neg = _run(tmp_path, "pos_run", 1, 1), _run(tmp_path, "neg_run", -1, 2)
+    big = _run(tmp_path, "big", 1, 3, sim={"cube_size_range_mm": [58, 68]})
     p = EvalProtocol(trials=1, seconds=0.5)
     out = ship_pair([pos, neg], tmp_path / "teacher", p, tmp_path / "evals", sized=[(big, 60)])
     policy = load_policy(out)
@@ -78,10 +79,8 @@ def test_a_large_cube_run_of_the_minus_z_names_its_own_recipe(tmp_path):
     aids = {"lock_joints": ["thumb_abd"], "lock_iterations": 826, "lock_release_std": 0.1}
     pos, neg = _run(tmp_path, "pos_run", 1, 1), _run(tmp_path, "neg_run", -1, 2)
     big = _run(tmp_path, "big_neg", -1, 3, **aids)
-    slow = _run(tmp_path, "slow_neg", -1, 4, speed_tracking={"weight": 60.0, "sigma": 0.2, "tau_s": 0.5})
-    cfg = json.loads((slow / "policy" / "config.json").read_text())
-    cfg["train_config"]["sim"]["task"]["command"]["speed_range"] = [0.45, 1.3]
-    (slow / "policy" / "config.json").write_text(json.dumps(cfg))
+    tracking = {"weight": 60.0, "sigma": 0.2, "tau_s": 0.5}
+    slow = _run(tmp_path, "slow_neg", -1, 4, command={"speed_range": [0.45, 1.3]}, speed_tracking=tracking)
     out = ship_pair(
         [pos, neg],
         tmp_path / "teacher",
@@ -107,12 +106,15 @@ def test_a_slow_member_from_a_cube_size_run_names_that_recipe(tmp_path):
     commands on the large cubes): its card line and its one resume command name the recipe its
     config is closest to, not its role's."""
     pos, neg = _run(tmp_path, "pos_run", 1, 1), _run(tmp_path, "neg_run", -1, 2)
-    big = _run(tmp_path, "big_pos", 1, 3)
-    cfg = json.loads((big / "policy" / "config.json").read_text())
-    cfg["train_config"]["sim"].update({"cube_size_range_mm": [52, 66], "seed": 5000})
-    cfg["train_config"]["sim"]["task"]["curriculum"] = {"iterations": 0}
-    cfg["train_config"]["sim"]["task"]["command"]["speed_range"] = [0.5, 1.5]
-    (big / "policy" / "config.json").write_text(json.dumps(cfg))
+    big = _run(
+        tmp_path,
+        "big_pos",
+        1,
+        3,
+        sim={"cube_size_range_mm": [52, 66], "seed": 5000},
+        task={"curriculum": {"iterations": 0}},
+        command={"speed_range": [0.5, 1.5]},
+    )
     out = ship_pair(
         [pos, neg],
         tmp_path / "teacher",
@@ -131,12 +133,18 @@ def test_a_slow_member_from_a_cube_size_run_names_that_recipe(tmp_path):
 def test_a_slow_command_run_joins_the_pair_for_its_sign(tmp_path):
     pos, neg = _run(tmp_path, "pos_run", 1, 1), _run(tmp_path, "neg_run", -1, 2)
     tracking = {"speed_tracking": {"weight": 60.0, "sigma": 0.2, "tau_s": 0.5}}
-    slow, slow_pos = _run(tmp_path, "slow", -1, 3, **tracking), _run(tmp_path, "slow_pos", 1, 4, **tracking)
-    for run, sizes in ((slow, [45, 65]), (slow_pos, [50, 65])):
-        cfg = json.loads((run / "policy" / "config.json").read_text())
-        cfg["train_config"]["sim"]["task"]["command"]["speed_range"] = [0.45, 1.3]
-        cfg["train_config"]["sim"]["cube_size_range_mm"] = sizes
-        (run / "policy" / "config.json").write_text(json.dumps(cfg))
+    slow, slow_pos = (
+        _run(
+            tmp_path,
+            name,
+            sign,
+            seed,
+            sim={"cube_size_range_mm": sizes},
+            command={"speed_range": [0.45, 1.3]},
+            **tracking,
+        )
+        for name, sign, seed, sizes in (("slow", -1, 3, [45, 65]), ("slow_pos", 1, 4, [50, 65]))
+    )
     p = EvalProtocol(trials=1, seconds=0.5)
     out = ship_pair(
         [pos, neg], tmp_path / "teacher", p, tmp_path / "evals", slow=[(slow, 1.25, 0), (slow_pos, 1.25, 50)]

@@ -230,7 +230,10 @@ def card(
 ) -> str:
     """``slow_floors``: the smallest cube of each slow-command member (absent or 0: every cube)."""
     ceilings, slow_floors = ceilings or {}, slow_floors or {}
-    recipe = {name: member_config(name, floors, run) for name, run in runs.items()}
+    by_run = members_by_run(runs)
+    # one recipe per run (its first member's role breaks a tie), so a run serving several members
+    # is named and resumed one way
+    recipe = {run: member_config(names[0], floors, run) for run, names in by_run.items()}
     lines = [
         "# Teacher (privileged PPO): a pair of direction specialists, ORCA v1 cube rotation about z (MuJoCo)",
         "",
@@ -241,21 +244,21 @@ def card(
         f"latency, random pushes ({CONFIGS['pos']}, {CONFIGS['neg']}).",
         *[
             f"Cubes from {floor:g} mm with a {SIGN_NAMES[name.split('_')[0]]} command go to another actor, "
-            f"`{name}` ({runs[name]}, {recipe[name]}, trained on {trained_sizes(runs[name])} cubes): "
+            f"`{name}` ({runs[name]}, {recipe[Path(runs[name])]}, trained on {trained_sizes(runs[name])} cubes): "
             "the pair routes each env by its goal's p*_z, which carries the cube's size."
             for name, floor in floors.items()
         ],
         *[
             f"Commands up to {ceiling:g} rad/s with a {SIGN_NAMES[name.split('_')[0]]} command, on cubes "
             + (f"from {slow_floors[name]:g} mm up, " if slow_floors.get(name) else "")
-            + f"below every larger-cube floor, go to `{name}` ({runs[name]}, {recipe[name]}, trained "
+            + f"below every larger-cube floor, go to `{name}` ({runs[name]}, {recipe[Path(runs[name])]}, trained "
             f"on {trained_sizes(runs[name])} cubes and {trained_speeds(runs[name])} commands): the pair routes each "
             "env by its goal's |omega*_z| and p*_z."
             for name, ceiling in ceilings.items()
         ],
         *[
             f"{members_of_one_run(names)} training only: {aids}."
-            for run, names in members_by_run(runs).items()
+            for run, names in by_run.items()
             if (aids := training_aids(run))
         ],
         "",
@@ -269,7 +272,7 @@ def card(
         "`runs/` is local state, and git keeps only some members' checkpoints, force-added):",
         "",
         "```bash",
-        *dict.fromkeys(resume_command(recipe[m], run, train_config(run)) for m, run in runs.items()),
+        *(resume_command(recipe[run], run, train_config(run)) for run in by_run),
         "```",
         "",
     ]
